@@ -1,0 +1,29 @@
+# Two commands on a fresh machine: `make run` (the paper's scenario) and `make test`.
+# Both bootstrap .venv from nothing: ROS 2 Jazzy (rclpy, common_interfaces) from PyPI.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+SEED ?= 1
+
+# DDS over shared memory only: no packet leaves this process tree.
+export FASTDDS_BUILTIN_TRANSPORTS := SHM
+
+.PHONY: setup run test clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $@
+
+run: $(STAMP)
+	$(BIN)/auv-sil simulate --preset paper --seed $(SEED) --json bags/paper-$(SEED)-simulate/metrics.json
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+clean:
+	rm -rf $(VENV) build install log .pytest_cache .hypothesis

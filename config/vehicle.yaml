@@ -1,0 +1,37 @@
+# Naminow-D (L = 3.0 m), as published by the paper's authors with their simulation
+# code; SI units. Body-frame vectors are FRD about the body origin; hydrodynamic
+# derivatives carry Fossen's signs (see DESIGN section 4 and the README's list of
+# differences from the authors' code).
+# A ROS 2 parameter file: `--ros-args --params-file config/vehicle.yaml`.
+/**:
+  ros__parameters:
+    vehicle:
+      length_m: 3.0
+      weight_n: 1940.0
+      buoyancy_n: 1999.0
+      gravity_mps2: 9.8
+      inertia_kgm2: [5.8, 114.0, 114.0]
+      center_of_gravity_m: [-1.378, 0.0, 0.0]
+      center_of_buoyancy_m: [-1.378, 0.0, 0.0]
+      quadratic_damping:
+        Xuu: -12.7
+        Yvv: -574.0
+        Zww: -574.0
+        Yrr: 12.3
+        Zqq: 12.3
+        Mww: 27.4
+        Mqq: -4127.0
+        Nvv: -27.4
+        Nrr: -4127.0
+        Kpp: -0.63
+      added_mass:
+        Xud: -6.0
+        Yvd: -230.0
+        Zwd: -230.0
+        Kpd: -1.31
+        Mqd: -161.0
+        Nrd: -161.0
+        Yrd: 28.3
+        Zqd: -28.3
+        Mwd: -28.3
+        Nvd: 28.3

@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>auv_guidance</name>
+  <version>0.1.0</version>
+  <description>3-D line-of-sight guidance and waypoint missions for the coupled AUV.</description>
+  <maintainer email="maintainers@example.org">AUV minimax MPC maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>auv_msgs_py</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,166 @@
+"""Parameter files: one reader, one validator, one kind of error for every package.
+
+The files in `config/` are ROS 2 parameter files (`/**: ros__parameters: ...`), so the
+batch loop reads exactly what a node would get from `--params-file`. Nested mappings
+are ROS's dotted parameter names (`mpc.horizon`). Every value is checked where it is
+read, and a bad one raises ConfigError naming the file, the field and the value.
+"""
+
+import math
+import os
+from pathlib import Path
+
+import yaml
+
+_MISSING = object()
+
+
+class ConfigError(ValueError):
+    """A parameter or mission file that cannot be used; the message names the field."""
+
+
+def find_config_dir():
+    """The project's `config/` directory.
+
+    `AUV_CONFIG_DIR` wins; otherwise the source tree's `config/` (an editable
+    install or a checkout), then the ament share directory of auv_sim (colcon).
+    """
+    override = os.environ.get("AUV_CONFIG_DIR")
+    if override:
+        return Path(override)
+    source_tree = Path(__file__).resolve().parents[3] / "config"
+    if source_tree.is_dir():
+        return source_tree
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory("auv_sim")) / "config"
+    except (ImportError, LookupError) as exc:
+        raise ConfigError("cannot find the config/ directory; set AUV_CONFIG_DIR") from exc
+
+
+def read_yaml(path, error=ConfigError):
+    """Parse a YAML file, turning I/O and syntax errors into `error` (a ConfigError)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise error(f"{path}: cannot read ({exc.strerror})") from exc
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise error(f"{path}: not valid YAML ({exc})") from exc
+
+
+def load_parameter_file(path):
+    """The `ros__parameters` of a ROS 2 parameter file, merged over all node keys."""
+    data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a ROS 2 parameter file (node: ros__parameters: ...)")
+    merged = {}
+    for node, body in data.items():
+        if not isinstance(body, dict) or not isinstance(body.get("ros__parameters"), dict):
+            raise ConfigError(f"{path}: {node}: expected a mapping with 'ros__parameters'")
+        deep_merge(merged, body["ros__parameters"])
+    return merged
+
+
+def deep_merge(base, override):
+    """Merge mapping `override` into `base` in place, recursing into sub-mappings."""
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            deep_merge(base[key], value)
+        else:
+            base[key] = value
+    return base
+
+
+class Section:
+    """Typed, checked access to one mapping of a parameter file.
+
+    `where` is the dotted path shown in errors. `finish()` refuses keys nobody
+    read, so that a misspelt parameter is an error rather than a silent default.
+    """
+
+    def __init__(self, data, where):
+        if not isinstance(data, dict):
+            raise ConfigError(f"{where}: expected a mapping, got {data!r}")
+        self._data = data
+        self._where = where
+        self._read = set()
+
+    def _get(self, key, default):
+        self._read.add(key)
+        if key in self._data:
+            return self._data[key]
+        if default is _MISSING:
+            raise ConfigError(f"{self._where}.{key}: missing")
+        return default
+
+    def _fail(self, key, expected, value):
+        raise ConfigError(f"{self._where}.{key}: expected {expected}, got {value!r}")
+
+    def peek(self, key):
+        """The raw value of `key` (None if absent), to choose how to read it."""
+        return self._data.get(key)
+
+    def number(self, key, default=_MISSING, minimum=None, maximum=None, positive=False):
+        """A finite float within the given bounds."""
+        value = self._get(key, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            self._fail(key, "a finite number", value)
+        if positive and value <= 0.0:
+            self._fail(key, "a number > 0", value)
+        if minimum is not None and value < minimum:
+            self._fail(key, f"a number >= {minimum}", value)
+        if maximum is not None and value > maximum:
+            self._fail(key, f"a number <= {maximum}", value)
+        return float(value)
+
+    def integer(self, key, default=_MISSING, minimum=None):
+        """An int, at least `minimum`."""
+        value = self._get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            self._fail(key, "an integer", value)
+        if minimum is not None and value < minimum:
+            self._fail(key, f"an integer >= {minimum}", value)
+        return value
+
+    def flag(self, key, default=_MISSING):
+        """A bool."""
+        value = self._get(key, default)
+        if not isinstance(value, bool):
+            self._fail(key, "true or false", value)
+        return value
+
+    def text(self, key, default=_MISSING):
+        """A string."""
+        value = self._get(key, default)
+        if not isinstance(value, str):
+            self._fail(key, "a string", value)
+        return value
+
+    def vector(self, key, length, default=_MISSING, minimum=None, positive=False):
+        """A list of `length` finite floats (a scalar is broadcast)."""
+        value = self._get(key, default)
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            value = [value] * length
+        if not isinstance(value, (list, tuple)) or len(value) != length:
+            self._fail(key, f"a list of {length} numbers", value)
+        for item in value:
+            if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
+                self._fail(key, f"a list of {length} finite numbers", value)
+            if positive and item <= 0.0:
+                self._fail(key, f"a list of {length} numbers > 0", value)
+            if minimum is not None and item < minimum:
+                self._fail(key, f"a list of {length} numbers >= {minimum}", value)
+        return [float(item) for item in value]
+
+    def section(self, key, default=_MISSING):
+        """A nested mapping as a Section of its own."""
+        return Section(self._get(key, default), f"{self._where}.{key}")
+
+    def finish(self):
+        """Refuse any key that was never read (a typo or a parameter that does not exist)."""
+        unknown = sorted(set(self._data) - self._read)
+        if unknown:
+            raise ConfigError(f"{self._where}: unknown parameter(s) {', '.join(unknown)}")

@@ -1,0 +1,119 @@
+"""`auv-sil`: the project's command line.
+
+    auv-sil simulate --preset paper [--no-waves] [--seed N] [--rho-c X] [--t-max S] [--json FILE]
+
+Exit status: 0 mission complete, 1 mission not complete, 2 bad input.
+"""
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from auv_guidance.los import parse_length
+from auv_msgs_py.params import ConfigError
+from auv_sim.metrics import failure_reason, metrics_from_log
+from auv_sim.scenario import load_scenario
+from auv_sim.simulation import simulate
+
+EXIT_COMPLETE, EXIT_INCOMPLETE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with usage errors on exit status 2 and a one-line message."""
+
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _finite_float(text):
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def build_parser():
+    parser = _Parser(prog="auv-sil", description="Path-following minimax MPC of the Naminow-D AUV.")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sim = commands.add_parser("simulate", help="run a preset in the plain loop (no ROS)")
+    sim.add_argument("--preset", default="paper", help="preset name in config/ or a YAML path")
+    sim.add_argument("--no-waves", action="store_true", help="switch the wave disturbance off")
+    sim.add_argument("--seed", type=int, help="wave seed (default: the preset's)")
+    sim.add_argument("--rho-c", help="circle of acceptance: metres, or a fraction of L as 'L/4'")
+    sim.add_argument("--t-max", type=_finite_float, help="simulated time limit, s")
+    sim.add_argument("--json", type=Path, help="write the metrics here as JSON")
+    sim.set_defaults(handler=_simulate)
+    return parser
+
+
+def scenario_overrides(args, vehicle_length):
+    """The command-line options as parameter overrides (validated with the preset)."""
+    overrides = {}
+    if args.no_waves:
+        overrides.setdefault("waves", {})["enabled"] = False
+    if args.seed is not None:
+        overrides.setdefault("waves", {})["seed"] = args.seed
+    if args.rho_c is not None:
+        overrides.setdefault("guidance", {})["circle_of_acceptance_m"] = parse_length(
+            args.rho_c, vehicle_length, "--rho-c")
+    if args.t_max is not None:
+        overrides.setdefault("simulation", {})["t_max_s"] = args.t_max
+    return overrides
+
+
+def format_metrics(metrics):
+    """A short human-readable summary of a metrics dict."""
+    lines = []
+    for key, value in metrics.items():
+        if isinstance(value, float):
+            value = f"{value:.4g}"
+        elif isinstance(value, list):
+            value = "[" + ", ".join(f"{v:.4g}" for v in value) + "]"
+        elif isinstance(value, dict):
+            value = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                              for k, v in value.items())
+        lines.append(f"  {key:24s} {value}")
+    return "\n".join(lines)
+
+
+def _check_writable(path, option):
+    """Fail before a run, not after it, when its output cannot be written."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "a"):
+            pass
+    except OSError as exc:
+        raise ConfigError(f"{option}: cannot write {path} ({exc.strerror})") from exc
+
+
+def _simulate(args):
+    base = load_scenario(args.preset)
+    scenario = load_scenario(args.preset, scenario_overrides(args, base.vehicle.length))
+    if args.json:
+        _check_writable(args.json, "--json")
+    log = simulate(scenario)
+    metrics = metrics_from_log(log)
+    reason = failure_reason(log, scenario.mission)
+    if reason:
+        metrics["failure"] = reason
+    if args.json:
+        args.json.write_text(json.dumps(metrics, indent=2) + "\n")
+    print(f"{scenario.name}: {'mission complete' if log.complete else 'MISSION NOT COMPLETE'}")
+    print(format_metrics(metrics))
+    return EXIT_COMPLETE if log.complete else EXIT_INCOMPLETE
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except ConfigError as exc:
+        print(f"auv-sil: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

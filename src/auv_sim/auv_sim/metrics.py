@@ -1,0 +1,89 @@
+"""The metrics every run reports (DESIGN section 9), from plain arrays.
+
+Pure functions of the logged series, so that a live run and (later) a recorded bag
+give the same numbers through the same code.
+"""
+
+from collections import Counter
+
+import numpy as np
+
+# |tau_i| within this fraction of the bound counts as "at the bound".
+AT_BOUND_TOLERANCE = 1e-6
+
+
+def cross_track_errors(positions, leg_start, leg_end):
+    """Distance of each position from the straight line of its active leg, m."""
+    direction = leg_end - leg_start
+    length = np.linalg.norm(direction, axis=1, keepdims=True)
+    unit = np.divide(direction, length, out=np.zeros_like(direction), where=length > 0)
+    offset = positions - leg_start
+    along = np.sum(offset * unit, axis=1, keepdims=True)
+    return np.linalg.norm(offset - along * unit, axis=1)
+
+
+def _percentiles_ms(seconds):
+    if len(seconds) == 0:
+        return {"p50": None, "p99": None, "max": None}
+    ms = 1e3 * np.asarray(seconds)
+    return {"p50": float(np.percentile(ms, 50)), "p99": float(np.percentile(ms, 99)),
+            "max": float(np.max(ms))}
+
+
+def compute_metrics(*, time, eta, nu, tau, leg_start, leg_end, waypoints, reached, complete,
+                    input_bound, sample_time, solve_time, status):
+    """The section 9 metrics as a JSON-ready dict; positions and waypoints in one frame."""
+    positions = eta[:, :3]
+    reach_times = dict(reached)
+    closest = [float(np.min(np.linalg.norm(positions - wp, axis=1))) for wp in waypoints]
+    cross_track = cross_track_errors(positions, leg_start, leg_end)
+    roll_deg = np.degrees(eta[:, 3])
+    tau = np.asarray(tau).reshape(-1, 6)
+    at_bound = np.any(np.abs(tau) >= np.asarray(input_bound) * (1.0 - AT_BOUND_TOLERANCE), axis=1)
+    controlled_nu = nu[:len(tau)]
+    last = len(waypoints) - 1
+    return {
+        "waypoints_reached": len(reach_times),
+        "waypoints_total": len(waypoints),
+        "closest_approach_m": closest,
+        "time_to_destination_s": float(reach_times[last]) if complete and last in reach_times else None,
+        "cross_track_rms_m": float(np.sqrt(np.mean(cross_track ** 2))),
+        "cross_track_max_m": float(np.max(cross_track)),
+        "surge_mean_mps": float(np.mean(nu[:, 0])),
+        "surge_std_mps": float(np.std(nu[:, 0])),
+        "roll_mean_deg": float(np.mean(roll_deg)),
+        "roll_max_abs_deg": float(np.max(np.abs(roll_deg))),
+        "tau_max_abs": (np.max(np.abs(tau), axis=0) if len(tau) else np.zeros(6)).tolist(),
+        "tau_at_bound_samples": int(np.sum(at_bound)),
+        "solve_time_ms": _percentiles_ms(solve_time),
+        "solver_status_counts": dict(Counter(status)),
+        "energy_wh": float(np.sum(np.abs(controlled_nu * tau)) * sample_time / 3600.0),
+        "control_effort": float(np.sum(np.abs(np.diff(tau, axis=0)))) if len(tau) > 1 else 0.0,
+        "mission_complete": bool(complete),
+        "simulated_time_s": float(time[-1]),
+    }
+
+
+def metrics_from_log(log):
+    """Metrics of a RunLog of the plain loop (positions in NED, as the log keeps them)."""
+    series = log.arrays()
+    metrics = compute_metrics(
+        time=series["time"], eta=series["eta"], nu=series["nu"], tau=series["tau"],
+        leg_start=series["leg_start"], leg_end=series["leg_end"], waypoints=log.waypoints_ned,
+        reached=log.reached, complete=log.complete, input_bound=log.input_bound,
+        sample_time=log.sample_time, solve_time=series["solve_time"], status=log.status)
+    metrics["wall_time_s"] = log.wall_time
+    metrics["real_time_factor"] = metrics["simulated_time_s"] / log.wall_time if log.wall_time > 0 else None
+    return metrics
+
+
+def failure_reason(log, mission):
+    """Why a run did not complete, in words, or None if it did."""
+    if log.complete:
+        return None
+    if log.fault:
+        return log.fault
+    active = log.active[-1]
+    distance = float(np.linalg.norm(log.eta[-1][:3] - log.waypoints_ned[active]))
+    return (f"t_max reached at {log.time[-1]:.1f} s with waypoint {mission.waypoints[active].name} "
+            f"active, {distance:.1f} m away")

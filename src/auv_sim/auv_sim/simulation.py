@@ -1,0 +1,94 @@
+"""The paper's closed loop in a plain Python loop: plant + waves, LOS guidance, minimax MPC.
+
+Step k, in the order the lockstep ROS graph uses: the plant's state at t_k goes to
+guidance (reference at t_k) and with it to the MPC (tau at t_k); the plant then
+integrates tau and the wave force held over [t_k, t_k+1). The run ends when the
+mission is complete or at t_max. No ROS, no wall clock in the loop: the same
+scenario gives the same trajectory, bit for bit.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from auv_guidance.los import LosGuidance
+from auv_mpc.minimax import MinimaxMpc
+from auv_msgs_py.vehicle import Vehicle
+from auv_sim.plant import Plant, PlantDiverged
+from auv_sim.scenario import Scenario
+from auv_sim.waves import WaveDisturbance
+
+
+@dataclass
+class RunLog:
+    """Everything a run produced; state rows are samples t_0..t_K, input rows t_0..t_{K-1}."""
+
+    waypoints_ned: np.ndarray
+    input_bound: np.ndarray
+    sample_time: float
+    time: list = field(default_factory=list)
+    eta: list = field(default_factory=list)
+    nu: list = field(default_factory=list)
+    reference: list = field(default_factory=list)
+    active: list = field(default_factory=list)
+    leg_start: list = field(default_factory=list)
+    leg_end: list = field(default_factory=list)
+    tau: list = field(default_factory=list)           # applied (saturated) input
+    disturbance: list = field(default_factory=list)
+    solve_time: list = field(default_factory=list)
+    iterations: list = field(default_factory=list)
+    status: list = field(default_factory=list)
+    reached: list = field(default_factory=list)       # (waypoint index, time)
+    complete: bool = False
+    fault: str = None          # why the run stopped early, if it did
+    wall_time: float = 0.0
+
+    def arrays(self):
+        """The logged series as numpy arrays, keyed by name."""
+        names = ("time", "eta", "nu", "reference", "active", "leg_start", "leg_end",
+                 "tau", "disturbance", "solve_time", "iterations")
+        return {name: np.asarray(getattr(self, name)) for name in names}
+
+
+def simulate(scenario: Scenario):
+    """Run the scenario to mission complete, a plant fault or t_max."""
+    vehicle = Vehicle(scenario.vehicle)
+    plant = Plant(vehicle, scenario.sample_time, scenario.integration_step, scenario.input_bound,
+                  eta0=scenario.initial_eta)
+    waves = WaveDisturbance(scenario.waves, scenario.sample_time)
+    guidance = LosGuidance(scenario.guidance, scenario.mission.positions_ned())
+    mpc = MinimaxMpc(vehicle, scenario.mpc)
+    log = RunLog(waypoints_ned=guidance.waypoints, input_bound=scenario.input_bound,
+                 sample_time=scenario.sample_time)
+    steps = int(round(scenario.t_max / scenario.sample_time))
+    started = time.perf_counter()
+    for k in range(steps + 1):
+        eta, nu = plant.eta.copy(), plant.nu.copy()
+        reached_before = len(guidance.reached)
+        y_ref = guidance.update(eta)
+        log.reached.extend((index, plant.time) for index in guidance.reached[reached_before:])
+        start, end = guidance.active_leg()
+        log.time.append(plant.time)
+        log.eta.append(eta)
+        log.nu.append(nu)
+        log.reference.append(y_ref)
+        log.active.append(guidance.active)
+        log.leg_start.append(start)
+        log.leg_end.append(end)
+        if guidance.complete or k == steps:
+            break
+        result = mpc.solve(eta, nu, y_ref)
+        disturbance = waves.step()
+        try:
+            log.tau.append(plant.step(result.tau, disturbance))
+        except PlantDiverged as exc:
+            log.fault = str(exc)
+            break
+        log.disturbance.append(disturbance)
+        log.solve_time.append(result.solve_time)
+        log.iterations.append(result.iterations)
+        log.status.append(result.status)
+    log.complete = guidance.complete
+    log.wall_time = time.perf_counter() - started
+    return log

@@ -1,0 +1,24 @@
+"""Shared test setup: DDS confined to shared memory, and the paper runs computed once."""
+
+import os
+
+import pytest
+
+# Every ROS process started by the tests inherits this: shared-memory transport only,
+# so no DDS packet leaves this process tree.
+os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "SHM"
+
+
+@pytest.fixture(scope="session")
+def paper_scenario():
+    from auv_sim.scenario import load_scenario
+    return load_scenario("paper")
+
+
+@pytest.fixture(scope="session")
+def paper_run(paper_scenario):
+    """The paper preset, seed 1, with waves: (log, metrics)."""
+    from auv_sim.metrics import metrics_from_log
+    from auv_sim.simulation import simulate
+    log = simulate(paper_scenario)
+    return log, metrics_from_log(log)
