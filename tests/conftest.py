@@ -3,6 +3,12 @@
 import os
 
 import pytest
+from hypothesis import settings
+
+# CI explores the same examples every run; local runs keep exploring new ones.
+settings.register_profile("ci", derandomize=True, deadline=None)
+settings.register_profile("dev", deadline=None)
+settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 # Every ROS process started by the tests inherits this: shared-memory transport only,
 # so no DDS packet leaves this process tree.

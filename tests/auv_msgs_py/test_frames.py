@@ -15,6 +15,12 @@ component = st.floats(-50.0, 50.0)
 rate = st.floats(-2.0, 2.0)
 
 
+def assert_same_angles(actual, desired, atol=1e-9):
+    """Equal as angles: -pi and pi are the same heading."""
+    np.testing.assert_allclose(frames.wrap_angle(np.subtract(actual, desired)), 0.0,
+                               atol=atol)
+
+
 @given(angle, pitch, angle)
 def test_j1_is_a_proper_rotation(phi, theta, psi):
     rot = frames.rotation_zyx(phi, theta, psi)
@@ -38,12 +44,12 @@ def test_j2_agrees_with_numerical_derivative_of_euler_angles(phi, theta, psi, p,
 @given(angle, pitch, angle)
 def test_euler_rotation_quaternion_round_trips(phi, theta, psi):
     euler = np.array([phi, theta, psi])
-    np.testing.assert_allclose(frames.euler_from_rotation(frames.rotation_zyx(*euler)), euler, atol=1e-9)
+    assert_same_angles(frames.euler_from_rotation(frames.rotation_zyx(*euler)), euler)
     quat = frames.quaternion_from_euler(*euler)
     assert np.linalg.norm(quat) == pytest.approx(1.0)
     np.testing.assert_allclose(frames.rotation_from_quaternion(quat), frames.rotation_zyx(*euler),
                                atol=1e-12)
-    np.testing.assert_allclose(frames.euler_from_quaternion(quat), euler, atol=1e-9)
+    assert_same_angles(frames.euler_from_quaternion(quat), euler)
 
 
 @given(st.lists(component, min_size=3, max_size=3))
@@ -60,7 +66,7 @@ def test_pose_round_trips_through_map_and_base_link(x, y, z, phi, theta, psi):
     position, quat = frames.eta_to_pose_enu(eta)
     back = frames.pose_enu_to_eta(position, quat)
     np.testing.assert_allclose(back[:3], eta[:3], atol=1e-12)
-    np.testing.assert_allclose(frames.wrap_angle(back[3:] - eta[3:]), 0.0, atol=1e-9)
+    assert_same_angles(back[3:], eta[3:])
 
 
 def test_conventions_match_rep_103_and_105():
