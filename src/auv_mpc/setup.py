@@ -17,4 +17,5 @@ setup(
     description="Velocity-form LPV minimax MPC of the coupled AUV on OSQP.",
     license="Apache-2.0",
     tests_require=["pytest"],
+    entry_points={"console_scripts": ["mpc_node = auv_mpc.mpc_node:main"]},
 )

@@ -23,5 +23,8 @@ setup(
     description="Naminow-D 6-DoF plant with ocean-wave disturbance, the plain closed loop and the auv-sil command.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": ["auv-sil = auv_sim.cli:main"]},
+    entry_points={"console_scripts": [
+        "auv-sil = auv_sim.cli:main",
+        "plant_node = auv_sim.plant_node:main",
+    ]},
 )

@@ -152,3 +152,28 @@ def pose_enu_to_eta(position_enu, quat_enu_flu):
     """NED/FRD eta from a pose in map/base_link (position ENU, quaternion [x y z w])."""
     rot = rotation_enu_flu_to_ned_frd(rotation_from_quaternion(quat_enu_flu))
     return np.concatenate([enu_to_ned(position_enu), euler_from_rotation(rot)])
+
+
+def state_to_enu_flu(eta, nu):
+    """What odometry carries: (position ENU, quaternion [x y z w], linear FLU, angular FLU)."""
+    position, quat = eta_to_pose_enu(eta)
+    return position, quat, frd_to_flu(nu[:3]), frd_to_flu(nu[3:])
+
+
+def state_from_enu_flu(position, quat, linear, angular):
+    """eta (NED) and nu (FRD) back from odometry's frames."""
+    return pose_enu_to_eta(position, quat), np.concatenate([flu_to_frd(linear), flu_to_frd(angular)])
+
+
+def as_measured(eta, nu):
+    """The state as a node sees it after one trip through odometry's frames.
+
+    Messages carry float64 exactly, so this is bit for bit what the guidance and MPC
+    nodes compute from /auv/odom; the plain loop uses it to match the ROS graph.
+    """
+    return state_from_enu_flu(*state_to_enu_flu(eta, nu))
+
+
+def reference_as_published(y_ref):
+    """y_ref after one trip through a PoseStamped in map (see as_measured)."""
+    return pose_enu_to_eta(*eta_to_pose_enu(y_ref))

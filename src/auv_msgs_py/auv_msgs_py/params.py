@@ -8,6 +8,7 @@ read, and a bad one raises ConfigError naming the file, the field and the value.
 
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -88,16 +89,19 @@ class Section:
         self._where = where
         self._read = set()
 
+    def _name(self, key):
+        return f"{self._where}.{key}" if self._where else key
+
     def _get(self, key, default):
         self._read.add(key)
         if key in self._data:
             return self._data[key]
         if default is _MISSING:
-            raise ConfigError(f"{self._where}.{key}: missing")
+            raise ConfigError(f"{self._name(key)}: missing")
         return default
 
     def _fail(self, key, expected, value):
-        raise ConfigError(f"{self._where}.{key}: expected {expected}, got {value!r}")
+        raise ConfigError(f"{self._name(key)}: expected {expected}, got {value!r}")
 
     def peek(self, key):
         """The raw value of `key` (None if absent), to choose how to read it."""
@@ -157,10 +161,38 @@ class Section:
 
     def section(self, key, default=_MISSING):
         """A nested mapping as a Section of its own."""
-        return Section(self._get(key, default), f"{self._where}.{key}")
+        return Section(self._get(key, default), self._name(key))
 
     def finish(self):
         """Refuse any key that was never read (a typo or a parameter that does not exist)."""
         unknown = sorted(set(self._data) - self._read)
         if unknown:
-            raise ConfigError(f"{self._where}: unknown parameter(s) {', '.join(unknown)}")
+            raise ConfigError(f"{self._where or 'parameters'}: unknown parameter(s) {', '.join(unknown)}")
+
+
+@dataclass(frozen=True)
+class SilParameters:
+    """How the ROS graph runs: lockstep or free-running, and its wall-clock timeouts."""
+
+    lockstep: bool = True
+    real_time_factor: float = 1.0      # free-running only: sim seconds per wall second
+    command_timeout_s: float = 0.5     # wall time the plant waits for a wrench
+    resend_period_s: float = 0.1       # wall time after which the plant re-sends its state
+    max_reference_age_s: float = 0.25  # free-running only: the MPC refuses older references
+
+    @classmethod
+    def from_section(cls, section: Section):
+        params = cls(
+            lockstep=section.flag("lockstep"),
+            real_time_factor=section.number("real_time_factor", positive=True),
+            command_timeout_s=section.number("command_timeout_s", positive=True),
+            resend_period_s=section.number("resend_period_s", positive=True),
+            max_reference_age_s=section.number("max_reference_age_s", minimum=0.0),
+        )
+        section.finish()
+        return params
+
+
+def read_timing(root: Section):
+    """(sample time, input bound): the conventions the plant and the MPC must share."""
+    return root.number("sample_time_s", positive=True), [*root.vector("input_bound", 6, positive=True)]

@@ -1,7 +1,9 @@
 """`auv-sil`: the project's command line.
 
     auv-sil simulate --preset paper [--no-waves] [--seed N] [--rho-c X] [--t-max S] [--json FILE]
+    auv-sil run      --preset paper [--processes] [same options]
 
+`simulate` runs the plain loop; `run` runs the same scenario through the ROS 2 graph.
 Exit status: 0 mission complete, 1 mission not complete, 2 bad input.
 """
 
@@ -35,17 +37,27 @@ def _finite_float(text):
     return value
 
 
+def _add_scenario_options(command):
+    command.add_argument("--preset", default="paper", help="preset name in config/ or a YAML path")
+    command.add_argument("--no-waves", action="store_true", help="switch the wave disturbance off")
+    command.add_argument("--seed", type=int, help="wave seed (default: the preset's)")
+    command.add_argument("--rho-c", help="circle of acceptance: metres, or a fraction of L as 'L/4'")
+    command.add_argument("--t-max", type=_finite_float, help="simulated time limit, s")
+    command.add_argument("--json", type=Path, help="write the metrics here as JSON")
+
+
 def build_parser():
     parser = _Parser(prog="auv-sil", description="Path-following minimax MPC of the Naminow-D AUV.")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sim = commands.add_parser("simulate", help="run a preset in the plain loop (no ROS)")
-    sim.add_argument("--preset", default="paper", help="preset name in config/ or a YAML path")
-    sim.add_argument("--no-waves", action="store_true", help="switch the wave disturbance off")
-    sim.add_argument("--seed", type=int, help="wave seed (default: the preset's)")
-    sim.add_argument("--rho-c", help="circle of acceptance: metres, or a fraction of L as 'L/4'")
-    sim.add_argument("--t-max", type=_finite_float, help="simulated time limit, s")
-    sim.add_argument("--json", type=Path, help="write the metrics here as JSON")
+    _add_scenario_options(sim)
     sim.set_defaults(handler=_simulate)
+    run = commands.add_parser("run", help="run a preset through the ROS 2 graph (lockstep sim time)")
+    _add_scenario_options(run)
+    run.add_argument("--processes", action="store_true",
+                     help="run the three nodes as separate OS processes (default: one executor)")
+    run.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID of the graph (default: the environment's)")
+    run.set_defaults(handler=_run)
     return parser
 
 
@@ -89,14 +101,17 @@ def _check_writable(path, option):
         raise ConfigError(f"{option}: cannot write {path} ({exc.strerror})") from exc
 
 
-def _simulate(args):
+def _scenario(args):
     base = load_scenario(args.preset)
     scenario = load_scenario(args.preset, scenario_overrides(args, base.vehicle.length))
     if args.json:
         _check_writable(args.json, "--json")
-    log = simulate(scenario)
+    return scenario
+
+
+def _report(args, scenario, log, failure=None):
     metrics = metrics_from_log(log)
-    reason = failure_reason(log, scenario.mission)
+    reason = failure or failure_reason(log, scenario.mission)
     if reason:
         metrics["failure"] = reason
     if args.json:
@@ -104,6 +119,22 @@ def _simulate(args):
     print(f"{scenario.name}: {'mission complete' if log.complete else 'MISSION NOT COMPLETE'}")
     print(format_metrics(metrics))
     return EXIT_COMPLETE if log.complete else EXIT_INCOMPLETE
+
+
+def _simulate(args):
+    scenario = _scenario(args)
+    return _report(args, scenario, simulate(scenario))
+
+
+def _run(args):
+    from auv_sim.bringup import GraphFailure, Progress, run_graph   # rclpy only where it is needed
+    scenario = _scenario(args)
+    try:
+        log, _ = run_graph(scenario, processes=args.processes, domain_id=args.domain_id, progress=Progress())
+    except GraphFailure as exc:
+        print(f"auv-sil: the graph failed: {exc}", file=sys.stderr)
+        return EXIT_INCOMPLETE
+    return _report(args, scenario, log)
 
 
 def main(argv=None):

@@ -4,7 +4,8 @@ Step k, in the order the lockstep ROS graph uses: the plant's state at t_k goes 
 guidance (reference at t_k) and with it to the MPC (tau at t_k); the plant then
 integrates tau and the wave force held over [t_k, t_k+1). The run ends when the
 mission is complete or at t_max. No ROS, no wall clock in the loop: the same
-scenario gives the same trajectory, bit for bit.
+scenario gives the same trajectory, bit for bit, and the same as the lockstep graph
+(the state and reference take the same trip through the message frames here).
 """
 
 import time
@@ -14,6 +15,7 @@ import numpy as np
 
 from auv_guidance.los import LosGuidance
 from auv_mpc.minimax import MinimaxMpc
+from auv_msgs_py.frames import as_measured, reference_as_published
 from auv_msgs_py.vehicle import Vehicle
 from auv_sim.plant import Plant, PlantDiverged
 from auv_sim.scenario import Scenario
@@ -64,9 +66,10 @@ def simulate(scenario: Scenario):
     steps = int(round(scenario.t_max / scenario.sample_time))
     started = time.perf_counter()
     for k in range(steps + 1):
-        eta, nu = plant.eta.copy(), plant.nu.copy()
+        # What the nodes see: the state and the reference after their trip through messages.
+        eta, nu = as_measured(plant.eta, plant.nu)
         reached_before = len(guidance.reached)
-        y_ref = guidance.update(eta)
+        y_ref = reference_as_published(guidance.update(eta))
         log.reached.extend((index, plant.time) for index in guidance.reached[reached_before:])
         start, end = guidance.active_leg()
         log.time.append(plant.time)

@@ -1,0 +1,114 @@
+"""guidance_node: LOS guidance; turns each odometry into the 6-D reference of the same stamp.
+
+Publishes /auv/reference (PoseStamped in map), the active mission on /auv/waypoints
+(Path, transient-local) and its progress on /auv/mission_status (DiagnosticStatus,
+transient-local, so a late joiner or the bringup can wait for it) and /diagnostics.
+A Path that anyone else publishes on /auv/waypoints replaces the mission; the next
+odometry becomes the start of its first leg.
+"""
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+from rclpy.node import Node
+
+from auv_guidance.los import LosGuidance, LosParameters
+from auv_guidance.mission import MissionError, load_mission, mission_from_points
+from auv_msgs_py.conversions import (BadMessage, path_msg, points_from_path, reference_msg, stamp_ns,
+                                     state_from_odometry, status)
+from auv_msgs_py.frames import ned_to_enu
+from auv_msgs_py.node_support import OK, Diagnostics, run_node
+from auv_msgs_py.params import Section, find_config_dir
+from auv_msgs_py.ros_params import declare_sections
+from auv_msgs_py.topics import LATCHED_QOS, MISSION_STATUS, ODOM, REFERENCE, STREAM_QOS, WAYPOINTS
+
+SECTIONS = ("guidance",)
+
+
+class GuidanceNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__("guidance", **kwargs)
+        root = Section(declare_sections(self, SECTIONS), "")
+        section = root.section("guidance")
+        mission_file = section.text("mission_file")
+        params = LosParameters.from_section(section)
+        root.finish()
+        path = find_config_dir() / mission_file     # an absolute mission_file stays as it is
+        self._mission = load_mission(path)
+        self._guidance = LosGuidance(params, self._mission.positions_ned())
+
+        self._reference = self.create_publisher(PoseStamped, REFERENCE, STREAM_QOS)
+        self._waypoints = self.create_publisher(Path, WAYPOINTS, LATCHED_QOS)
+        self._status = self.create_publisher(DiagnosticStatus, MISSION_STATUS, LATCHED_QOS)
+        self._diagnostics = Diagnostics(self)
+        self.create_subscription(Odometry, ODOM, self._on_odometry, STREAM_QOS)
+        self.create_subscription(Path, WAYPOINTS, self._on_path, LATCHED_QOS)
+        self._last = None               # (stamp, reference message) of the newest odometry
+        self._reached_at = []           # stamp at which each reached waypoint was reached
+        self._second = None
+        self._waypoints.publish(path_msg(self._mission.positions_enu(), 0))
+        self.get_logger().info(f"mission {path.name}: {len(self._mission.waypoints)} waypoints")
+
+    def _on_odometry(self, msg):
+        try:
+            eta, _ = state_from_odometry(msg)
+        except BadMessage as error:
+            self._diagnostics.drop(ODOM, error)
+            return
+        stamp = stamp_ns(msg.header.stamp)
+        if self._last and self._last[0] == stamp:        # the plant re-sent this sample
+            self._reference.publish(self._last[1])
+            return
+        reached_before, first = len(self._guidance.reached), self._last is None
+        reference = reference_msg(self._guidance.update(eta), stamp)
+        self._last = (stamp, reference)
+        self._reference.publish(reference)
+        newly_reached = len(self._guidance.reached) - reached_before
+        self._reached_at.extend([stamp] * newly_reached)
+        if newly_reached or first:
+            self._status.publish(self._mission_status(stamp))
+        if stamp // 1_000_000_000 != self._second:
+            self._second = stamp // 1_000_000_000
+            progress = self._mission_status(stamp)
+            self._diagnostics.publish(stamp, OK, progress.message, {kv.key: kv.value for kv in progress.values})
+
+    def _mission_status(self, stamp):
+        """Active waypoint, reached waypoints with their times, and the active leg (map)."""
+        guidance, names = self._guidance, [wp.name for wp in self._mission.waypoints]
+        start, end = guidance.active_leg()
+        if guidance.complete:
+            message = "mission complete"
+        else:
+            message = f"waypoint {names[guidance.active]} active ({guidance.active + 1}/{len(names)})"
+        values = {"stamp_ns": stamp, "active": guidance.active, "waypoints_total": len(names),
+                  "waypoints": ";".join(",".join(repr(float(v)) for v in point)
+                                        for point in self._mission.positions_enu()),
+                  "names": ",".join(names),
+                  "complete": guidance.complete,
+                  "reached": ",".join(f"{i}@{t}" for i, t in zip(guidance.reached, self._reached_at))}
+        for label, point in (("leg_start", ned_to_enu(start)), ("leg_end", ned_to_enu(end))):
+            values.update({f"{label}_{axis}": float(v) for axis, v in zip("xyz", point)})
+        return status(self.get_fully_qualified_name(), OK, message, values)
+
+    def _on_path(self, msg):
+        try:
+            points = points_from_path(msg)
+            mission = mission_from_points(points, source=WAYPOINTS)
+        except (BadMessage, MissionError) as error:
+            self._diagnostics.drop(WAYPOINTS, error)
+            return
+        if points == [tuple(p) for p in self._mission.positions_enu()]:
+            return                       # our own mission (or the same one again)
+        self._mission = mission
+        self._guidance.set_mission(mission.positions_ned())
+        self._reached_at = []
+        self._last = None
+        self._waypoints.publish(path_msg(mission.positions_enu(), stamp_ns(msg.header.stamp)))
+        self.get_logger().info(f"mission replaced from {WAYPOINTS}: {len(points)} waypoints")
+
+
+def main(argv=None):
+    return run_node(GuidanceNode, "guidance_node: 3-D LOS guidance; subscribes "
+                    f"{ODOM} and {WAYPOINTS}; publishes {REFERENCE}, {WAYPOINTS}, {MISSION_STATUS}.",
+                    SECTIONS, argv)

@@ -1,0 +1,95 @@
+"""mpc_node: the minimax MPC; turns odometry and reference into /auv/wrench_cmd.
+
+Lockstep (default): it acts only on an odometry and a reference of the same stamp, once
+per stamp (a re-sent pair gets the same wrench again, so the solver's warm start, and
+with it the trajectory, does not depend on re-sends). Free-running: on each odometry it
+uses the newest reference, refusing one older than `sil.max_reference_age_s`.
+Solver status, iterations and time go to /diagnostics every sample.
+"""
+
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+
+from auv_mpc.minimax import MinimaxMpc, MpcParameters
+from auv_msgs_py.conversions import BadMessage, reference_from_msg, stamp_ns, state_from_odometry, wrench_msg
+from auv_msgs_py.node_support import ERROR, OK, WARN, Diagnostics, run_node
+from auv_msgs_py.params import Section, SilParameters, read_timing
+from auv_msgs_py.ros_params import declare_sections
+from auv_msgs_py.topics import ODOM, REFERENCE, STREAM_QOS, WRENCH_CMD
+from auv_msgs_py.vehicle import Vehicle, VehicleParameters
+
+SECTIONS = ("vehicle", "sample_time_s", "input_bound", "mpc", "sil")
+
+
+class MpcNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__("mpc", **kwargs)
+        root = Section(declare_sections(self, SECTIONS), "")
+        vehicle = Vehicle(VehicleParameters.from_section(root.section("vehicle")))
+        sample_time, input_bound = read_timing(root)
+        params = MpcParameters.from_section(root.section("mpc"), sample_time, input_bound)
+        self._sil = SilParameters.from_section(root.section("sil"))
+        root.finish()
+        self._mpc = MinimaxMpc(vehicle, params)
+        self._wrench = self.create_publisher(WrenchStamped, WRENCH_CMD, STREAM_QOS)
+        self._diagnostics = Diagnostics(self)
+        self.create_subscription(Odometry, ODOM, self._on_odometry, STREAM_QOS)
+        self.create_subscription(PoseStamped, REFERENCE, self._on_reference, STREAM_QOS)
+        self._state = None              # (stamp, eta, nu)
+        self._reference = None          # (stamp, y_ref)
+        self._solved = None             # (stamp, wrench message) of the last solve
+        self._refused = 0
+        self.get_logger().info(f"minimax MPC, N = {params.horizon}, Nu = {params.control_horizon}, "
+                               f"d_bar = {params.d_bar.tolist()}")
+
+    def _on_odometry(self, msg):
+        try:
+            eta, nu = state_from_odometry(msg)
+        except BadMessage as error:
+            self._diagnostics.drop(ODOM, error)
+            return
+        self._state = (stamp_ns(msg.header.stamp), eta, nu)
+        self._act()
+
+    def _on_reference(self, msg):
+        try:
+            y_ref = reference_from_msg(msg)
+        except BadMessage as error:
+            self._diagnostics.drop(REFERENCE, error)
+            return
+        self._reference = (stamp_ns(msg.header.stamp), y_ref)
+        if self._sil.lockstep:
+            self._act()
+
+    def _act(self):
+        if self._state is None or self._reference is None:
+            return
+        stamp, eta, nu = self._state
+        reference_stamp, y_ref = self._reference
+        if self._solved and self._solved[0] == stamp:
+            self._wrench.publish(self._solved[1])   # a re-sent sample: the same answer
+            return
+        if self._sil.lockstep and reference_stamp != stamp:
+            return                                  # wait for the pair of this stamp
+        age = (stamp - reference_stamp) * 1e-9
+        if not self._sil.lockstep and age > self._sil.max_reference_age_s:
+            self._refused += 1
+            self._diagnostics.publish(stamp, WARN, f"reference {age:.3f} s old: refused",
+                                      {"refused_references": self._refused})
+            return
+        result = self._mpc.solve(eta, nu, y_ref)
+        wrench = wrench_msg(result.tau, stamp)
+        self._solved = (stamp, wrench)
+        self._wrench.publish(wrench)
+        level = ERROR if result.fallback else OK
+        self._diagnostics.publish(stamp, level, result.status, {
+            "stamp_ns": stamp, "solve_time_s": result.solve_time, "iterations": result.iterations,
+            "fallback": result.fallback, "restarted": result.restarted,
+            "worst_case_cost": result.worst_case_cost, "refused_references": self._refused})
+
+
+def main(argv=None):
+    return run_node(MpcNode, "mpc_node: velocity-form LPV minimax MPC on OSQP; subscribes "
+                    f"{ODOM} and {REFERENCE}; publishes {WRENCH_CMD}.", SECTIONS, argv)

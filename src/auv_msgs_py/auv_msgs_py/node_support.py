@@ -1,0 +1,70 @@
+"""What the three node shells share: diagnostics, dropping bad messages, a main()."""
+
+import sys
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.executors import ExternalShutdownException
+
+from auv_msgs_py.conversions import status, time_msg
+from auv_msgs_py.params import ConfigError
+from auv_msgs_py.ros_params import default_parameters, describe, flatten
+from auv_msgs_py.topics import DIAGNOSTICS, STREAM_QOS
+
+OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+
+
+class Diagnostics:
+    """Publishes this node's DiagnosticStatus on /diagnostics and counts dropped messages."""
+
+    def __init__(self, node):
+        self._node = node
+        self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
+        self.dropped = {}
+
+    def publish(self, stamp, level, message, values=None):
+        array = DiagnosticArray()
+        array.header.stamp = time_msg(stamp)
+        dropped = {f"dropped {topic}": count for topic, count in self.dropped.items()}
+        array.status = [status(self._node.get_fully_qualified_name(), level, message,
+                               {**(values or {}), **dropped})]
+        self._publisher.publish(array)
+
+    def drop(self, topic, error):
+        """A bad message: counted, and a WARN that names the field (at most once a second)."""
+        self.dropped[topic] = self.dropped.get(topic, 0) + 1
+        self._node.get_logger().warning(
+            f"dropped a message on {topic}: {error} ({self.dropped[topic]} dropped so far)",
+            throttle_duration_sec=1.0)
+
+
+def print_parameters(title, sections):
+    """`--help`: the node's parameters, their defaults and descriptions."""
+    print(title)
+    print("\nParameters (ROS, read-only; set with --ros-args -p NAME:=VALUE or --params-file FILE):")
+    for name, value in flatten(default_parameters()).items():
+        if name.split(".")[0] in sections:
+            print(f"  {name} = {value!r}\n      {describe(name)[0]}")
+
+
+def run_node(node_class, title, sections, argv=None):
+    """Entry point of a node executable: --help, clear config errors, clean shutdown."""
+    argv = sys.argv if argv is None else argv
+    if any(arg in ("-h", "--help") for arg in rclpy.utilities.remove_ros_args(argv)[1:]):
+        print_parameters(title, sections)
+        return 0
+    rclpy.init(args=argv)
+    try:
+        node = node_class()
+    except ConfigError as exc:
+        print(f"{node_class.__name__}: error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

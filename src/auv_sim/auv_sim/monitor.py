@@ -1,0 +1,130 @@
+"""The bringup's view of a running graph: a node that listens to every topic a run needs.
+
+It keeps each sample by stamp (so re-sent messages count once), knows the mission's
+progress from /auv/mission_status, and turns what it heard into the same RunLog the
+plain loop produces, so that both give their metrics through the same code.
+"""
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from auv_msgs_py.conversions import (BadMessage, reference_from_msg, stamp_ns, state_from_odometry,
+                                     status_values, wrench_from_msg)
+from auv_msgs_py.frames import enu_to_ned
+from auv_msgs_py.topics import (DIAGNOSTICS, DISTURBANCE, LATCHED_QOS, MISSION_STATUS, ODOM, REFERENCE,
+                                WRENCH_APPLIED)
+from auv_sim.simulation import RunLog
+
+# A listener must not lose samples while it catches up: a deep reliable history.
+RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+
+class MissionProgress:
+    """One /auv/mission_status, parsed."""
+
+    def __init__(self, values):
+        self.stamp = int(values["stamp_ns"])
+        self.active = int(values["active"])
+        self.complete = values["complete"] == "True"
+        self.names = values["names"].split(",")
+        self.waypoints_enu = np.array([[float(v) for v in point.split(",")]
+                                       for point in values["waypoints"].split(";")])
+        self.reached = [(int(index), int(stamp)) for index, stamp in
+                        (item.split("@") for item in values["reached"].split(",") if item)]
+        self.leg_start = np.array([float(values[f"leg_start_{a}"]) for a in "xyz"])
+        self.leg_end = np.array([float(values[f"leg_end_{a}"]) for a in "xyz"])
+
+
+class Monitor(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__("sil_monitor", **kwargs)
+        self.states, self.applied, self.disturbance, self.references, self.solver = {}, {}, {}, {}, {}
+        self.progress = []              # MissionProgress, in stamp order
+        self.faults = []                # (stamp, node, message) of every ERROR on /diagnostics
+        self.create_subscription(Odometry, ODOM, self._on_odometry, RECORD_QOS)
+        self.create_subscription(WrenchStamped, WRENCH_APPLIED, self._keyed(self.applied, wrench_from_msg),
+                                 RECORD_QOS)
+        self.create_subscription(WrenchStamped, DISTURBANCE, self._keyed(self.disturbance, wrench_from_msg),
+                                 RECORD_QOS)
+        self.create_subscription(PoseStamped, REFERENCE, self._keyed(self.references, reference_from_msg),
+                                 RECORD_QOS)
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, RECORD_QOS)
+        self.create_subscription(DiagnosticStatus, MISSION_STATUS, self._on_progress, LATCHED_QOS)
+
+    def _keyed(self, store, convert):
+        def callback(msg):
+            try:
+                store.setdefault(stamp_ns(msg.header.stamp), convert(msg))
+            except BadMessage:
+                pass                    # the nodes drop and count bad messages; so does the run
+        return callback
+
+    def _on_odometry(self, msg):
+        try:
+            self.states.setdefault(stamp_ns(msg.header.stamp), state_from_odometry(msg))
+        except BadMessage:
+            pass
+
+    def _on_diagnostics(self, msg):
+        stamp = stamp_ns(msg.header.stamp)
+        for entry in msg.status:
+            values = status_values(entry)
+            if "solve_time_s" in values:
+                self.solver.setdefault(stamp, (float(values["solve_time_s"]), entry.message,
+                                               int(values["iterations"])))
+            if entry.level == DiagnosticStatus.ERROR:
+                self.faults.append((stamp, entry.name, entry.message))
+
+    def _on_progress(self, msg):
+        try:
+            progress = MissionProgress(status_values(msg))
+        except (KeyError, ValueError):
+            return
+        if not self.progress or progress.stamp >= self.progress[-1].stamp:
+            self.progress.append(progress)
+
+    @property
+    def latest_stamp(self):
+        return max(self.states) if self.states else None
+
+    def complete_stamp(self):
+        """The stamp at which the mission was complete, or None."""
+        done = [p.stamp for p in self.progress if p.complete]
+        return done[0] if done else None
+
+    def has_everything_up_to(self, stop):
+        """True once every sample before `stop` has its state, input and solver record."""
+        stamps = [s for s in self.states if s < stop]
+        return stop in self.states and all(s in self.applied and s in self.solver for s in stamps)
+
+    def run_log(self, stop, sample_time, input_bound, wall_time):
+        """The run up to the sample `stop` as a RunLog (states to stop, inputs before it)."""
+        log = RunLog(waypoints_ned=np.array([enu_to_ned(p) for p in self.progress[-1].waypoints_enu]),
+                     input_bound=np.asarray(input_bound), sample_time=sample_time, wall_time=wall_time)
+        for stamp in sorted(s for s in self.states if s <= stop):
+            progress = [p for p in self.progress if p.stamp <= stamp][-1]
+            eta, nu = self.states[stamp]
+            log.time.append(stamp * 1e-9)
+            log.eta.append(eta)
+            log.nu.append(nu)
+            log.reference.append(self.references.get(stamp, np.full(6, np.nan)))
+            log.active.append(progress.active)
+            log.leg_start.append(enu_to_ned(progress.leg_start))
+            log.leg_end.append(enu_to_ned(progress.leg_end))
+            if stamp < stop and stamp in self.applied:
+                solve_time, status, iterations = self.solver.get(stamp, (np.nan, "no solver record", 0))
+                log.tau.append(self.applied[stamp])
+                log.disturbance.append(self.disturbance.get(stamp, np.zeros(6)))
+                log.solve_time.append(solve_time)
+                log.status.append(status)
+                log.iterations.append(iterations)
+        final = [p for p in self.progress if p.stamp <= stop][-1]
+        log.reached = [(index, stamp * 1e-9) for index, stamp in final.reached]
+        log.complete = final.complete
+        return log
