@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml
 	touch $@
 
 run: $(STAMP)
-	$(BIN)/auv-sil simulate --preset paper --seed $(SEED) --json bags/paper-$(SEED)-simulate/metrics.json
+	$(BIN)/auv-sil run --preset paper --seed $(SEED) --json bags/paper-$(SEED)/metrics.json
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

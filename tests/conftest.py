@@ -28,3 +28,21 @@ def paper_run(paper_scenario):
     from auv_sim.simulation import simulate
     log = simulate(paper_scenario)
     return log, metrics_from_log(log)
+
+
+_domains = iter(range(100 + os.getpid() % 50, 232))
+
+
+@pytest.fixture
+def domain_id():
+    """A ROS domain of this test's own, so that no two tests hear each other."""
+    return next(_domains)
+
+
+@pytest.fixture
+def short_mission(tmp_path):
+    """A two-waypoint mission of about 20 m (ENU map), for graph tests that must be quick."""
+    path = tmp_path / "short.yaml"
+    path.write_text("frame_id: map\nwaypoints:\n  - {name: P, x: 10.0, y: 4.0, z: -3.0}\n"
+                    "  - {name: Q, x: 16.0, y: 12.0, z: -3.0}\n")
+    return path

@@ -1,9 +1,12 @@
 """What the three node shells share: diagnostics, dropping bad messages, a main()."""
 
+import math
 import sys
+import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 
 from auv_msgs_py.conversions import status, time_msg
@@ -21,6 +24,7 @@ class Diagnostics:
         self._node = node
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
         self.dropped = {}
+        self._warned = {}
 
     def publish(self, stamp, level, message, values=None):
         array = DiagnosticArray()
@@ -31,11 +35,13 @@ class Diagnostics:
         self._publisher.publish(array)
 
     def drop(self, topic, error):
-        """A bad message: counted, and a WARN that names the field (at most once a second)."""
+        """A bad message: counted, and a WARN naming the field (once a second per topic and field)."""
         self.dropped[topic] = self.dropped.get(topic, 0) + 1
-        self._node.get_logger().warning(
-            f"dropped a message on {topic}: {error} ({self.dropped[topic]} dropped so far)",
-            throttle_duration_sec=1.0)
+        key, now = (topic, getattr(error, "field", str(error))), time.monotonic()
+        if now - self._warned.get(key, -math.inf) >= 1.0:
+            self._warned[key] = now
+            self._node.get_logger().warning(
+                f"dropped a message on {topic}: {error} ({self.dropped[topic]} dropped so far)")
 
 
 def print_parameters(title, sections):
@@ -54,17 +60,17 @@ def run_node(node_class, title, sections, argv=None):
         print_parameters(title, sections)
         return 0
     rclpy.init(args=argv)
+    node = None
     try:
         node = node_class()
-    except ConfigError as exc:
-        print(f"{node_class.__name__}: error: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
         rclpy.spin(node)
+    except (ConfigError, ParameterException) as exc:
+        print(f"{title.split(':')[0]}: error: {exc}", file=sys.stderr)
+        return 2
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        pass                            # Ctrl-C, at start-up or while spinning: a clean stop
     finally:
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
     return 0

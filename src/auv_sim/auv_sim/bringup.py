@@ -135,69 +135,112 @@ def _stop_processes(processes):
         log.close()
 
 
-def run_graph(scenario: Scenario, processes=False, domain_id=None, progress=None, extra_nodes=()):
-    """Run the scenario through the ROS graph; returns (RunLog, monitor).
+class Graph:
+    """A running SIL graph: the nodes (in-process or as processes), a monitor, one executor.
 
-    `extra_nodes` are callables (context) -> Node added to the executor (tests use this to
-    inject publishers); they are spun with the graph.
+    Use as a context manager; `spin_until` drives it. Tests reach the in-process nodes
+    through `nodes` to stop or replace one mid-run.
     """
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    nodes, spawned = [], {}
-    workdir = tempfile.TemporaryDirectory(prefix="auv-sil-")
-    executor = SingleThreadedExecutor(context=context)
-    try:
-        monitor = Monitor(context=context, parameter_overrides=[Parameter("use_sim_time", value=True)])
-        nodes.append(monitor)
-        if processes:
-            spawned = _spawn_nodes(scenario, domain_id, workdir.name)
-        else:
-            overrides = [Parameter(name, value=value) for name, value in ros_parameters(scenario).items()]
-            nodes += [PlantNode(context=context, parameter_overrides=overrides)]
-            nodes += [node_class(context=context, parameter_overrides=overrides +
-                                 [Parameter("use_sim_time", value=True)])
-                      for node_class in (GuidanceNode, MpcNode)]
-        nodes += [make(context) for make in extra_nodes]
-        for node in nodes:
-            executor.add_node(node)
-        log = _spin_to_the_end(executor, monitor, scenario, spawned, workdir.name, progress)
-        return log, monitor
-    finally:
-        if progress:
-            progress.close()
-        _stop_processes(spawned)
-        for node in nodes:
-            executor.remove_node(node)
-            node.destroy_node()
-        executor.shutdown()
-        rclpy.shutdown(context=context)
-        workdir.cleanup()
+
+    def __init__(self, scenario: Scenario, processes=False, domain_id=None):
+        self.scenario = scenario
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.nodes = {}
+        self._spawned = {}
+        self._workdir = tempfile.TemporaryDirectory(prefix="auv-sil-")
+        try:
+            self.monitor = self.add(Monitor, use_sim_time=True)
+            if processes:
+                self._spawned = _spawn_nodes(scenario, domain_id, self._workdir.name)
+            else:
+                self.add(PlantNode)
+                self.add(GuidanceNode, use_sim_time=True)
+                self.add(MpcNode, use_sim_time=True)
+        except BaseException:
+            self.close()
+            raise
+
+    def add(self, node_class, use_sim_time=False):
+        """Create a node of `node_class` with the scenario's parameters and spin it."""
+        parameters = {**ros_parameters(self.scenario), "use_sim_time": use_sim_time}
+        return self.attach(node_class(context=self.context,
+                                      parameter_overrides=[Parameter(n, value=v) for n, v in parameters.items()]))
+
+    def attach(self, node):
+        """Spin a node made elsewhere (in this graph's context) with the graph."""
+        self.nodes[node.get_name()] = node
+        self.executor.add_node(node)
+        return node
+
+    def remove(self, name):
+        """Stop one in-process node, as if it had died."""
+        node = self.nodes.pop(name)
+        self.executor.remove_node(node)
+        node.destroy_node()
+
+    def spin_until(self, done, timeout, progress=None):
+        """Spin until done() is true; GraphFailure if a node process dies or time runs out."""
+        deadline = time.monotonic() + timeout
+        while not done():
+            self.executor.spin_once(timeout_sec=0.05)
+            if progress:
+                progress.update(self.monitor)
+            dead = [name for name, (process, _) in self._spawned.items() if process.poll() is not None]
+            if dead:
+                raise GraphFailure(f"{', '.join(dead)} exited: " + _log_tail(self._workdir.name, dead[0]))
+            if time.monotonic() > deadline:
+                return False
+        return True
+
+    def close(self):
+        _stop_processes(self._spawned)
+        self._spawned = {}
+        for name in list(self.nodes):
+            self.remove(name)
+        self.executor.shutdown()
+        rclpy.try_shutdown(context=self.context)
+        self._workdir.cleanup()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
 
 
-def _spin_to_the_end(executor, monitor, scenario, spawned, workdir, progress):
+def run_graph(scenario: Scenario, processes=False, domain_id=None, progress=None):
+    """Run the scenario through the ROS graph to mission complete or t_max; (RunLog, monitor)."""
+    with Graph(scenario, processes, domain_id) as graph:
+        try:
+            return _run_to_the_end(graph, progress), graph.monitor
+        finally:
+            if progress:
+                progress.close()
+
+
+def _run_to_the_end(graph, progress):
+    scenario, monitor = graph.scenario, graph.monitor
     end = sample_ns(int(round(scenario.t_max / scenario.sample_time)), scenario.sample_time)
-    started = last_change = time.monotonic()
-    last_stamp = None
+    started = time.monotonic()
     stop = None
-    while stop is None:
-        executor.spin_once(timeout_sec=0.05)
-        if progress:
-            progress.update(monitor)
+
+    def finished():
+        nonlocal stop
         stop = monitor.complete_stamp()
         if stop is None and monitor.latest_stamp is not None and monitor.latest_stamp >= end:
             stop = end
-        if monitor.latest_stamp != last_stamp:
-            last_stamp, last_change = monitor.latest_stamp, time.monotonic()
-        dead = [name for name, (process, _) in spawned.items() if process.poll() is not None]
-        if dead:
-            raise GraphFailure(f"{', '.join(dead)} exited: " + _log_tail(workdir, dead[0]))
-        if time.monotonic() - last_change > STALL_TIMEOUT_S:
-            raise GraphFailure(f"no new sample for {STALL_TIMEOUT_S} s (last at "
-                               f"{(last_stamp or 0) * 1e-9:.1f} s sim time)")
+        return stop is not None
+
+    while not finished():
+        last = monitor.latest_stamp
+        if not graph.spin_until(lambda: finished() or monitor.latest_stamp != last, STALL_TIMEOUT_S, progress):
+            raise GraphFailure(f"no new sample for {STALL_TIMEOUT_S} s (last at {(last or 0) * 1e-9:.1f} s "
+                               "sim time)")
     wall_time = time.monotonic() - started
-    settle_until = time.monotonic() + SETTLE_TIMEOUT_S
-    while not monitor.has_everything_up_to(stop) and time.monotonic() < settle_until:
-        executor.spin_once(timeout_sec=0.05)
+    graph.spin_until(lambda: monitor.has_everything_up_to(stop), SETTLE_TIMEOUT_S)
     if progress:
         progress.update(monitor, force=True)
     return monitor.run_log(stop, scenario.sample_time, scenario.input_bound, wall_time)
