@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml
 	touch $@
 
 run: $(STAMP)
-	$(BIN)/auv-sil run --preset paper --seed $(SEED) --json bags/paper-$(SEED)/metrics.json
+	$(BIN)/auv-sil run --preset paper --seed $(SEED)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

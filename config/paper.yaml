@@ -38,3 +38,4 @@
       command_timeout_s: 0.5           # wall time before the plant applies the zero-wrench fallback
       resend_period_s: 0.1             # wall time before the plant re-sends its state
       max_reference_age_s: 0.25        # free-running only: older references are refused
+      min_subscribers: 0               # the plant holds t_0 until this many subscribe to odometry

@@ -33,10 +33,16 @@ def paper_run(paper_scenario):
 _domains = iter(range(100 + os.getpid() % 50, 232))
 
 
+@pytest.fixture(scope="session")
+def domain_ids():
+    """Fresh ROS domains, for fixtures wider than one test."""
+    return _domains
+
+
 @pytest.fixture
-def domain_id():
+def domain_id(domain_ids):
     """A ROS domain of this test's own, so that no two tests hear each other."""
-    return next(_domains)
+    return next(domain_ids)
 
 
 @pytest.fixture

@@ -179,6 +179,7 @@ class SilParameters:
     command_timeout_s: float = 0.5     # wall time the plant waits for a wrench
     resend_period_s: float = 0.1       # wall time after which the plant re-sends its state
     max_reference_age_s: float = 0.25  # free-running only: the MPC refuses older references
+    min_subscribers: int = 0           # the plant holds t_0 until this many odometry subscribers
 
     @classmethod
     def from_section(cls, section: Section):
@@ -188,6 +189,7 @@ class SilParameters:
             command_timeout_s=section.number("command_timeout_s", positive=True),
             resend_period_s=section.number("resend_period_s", positive=True),
             max_reference_age_s=section.number("max_reference_age_s", minimum=0.0),
+            min_subscribers=section.integer("min_subscribers", minimum=0),
         )
         section.finish()
         return params

@@ -57,6 +57,7 @@ DESCRIPTIONS = {
     "sil.command_timeout_s": ("wall time before the zero-wrench fallback [s]", 1e-4, 3600.0),
     "sil.resend_period_s": ("wall time before the plant re-sends its state [s]", 1e-4, 3600.0),
     "sil.max_reference_age_s": ("free-running: oldest reference the MPC uses [s]", 0.0, 3600.0),
+    "sil.min_subscribers": ("plant holds t_0 until this many odometry subscribers [-]", 0, 1000),
 }
 
 

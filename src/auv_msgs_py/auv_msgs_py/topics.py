@@ -22,3 +22,30 @@ STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _types():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from geometry_msgs.msg import PoseStamped, WrenchStamped
+    from nav_msgs.msg import Odometry, Path
+    from rosgraph_msgs.msg import Clock
+    return {ODOM: Odometry, REFERENCE: PoseStamped, WRENCH_CMD: WrenchStamped, WRENCH_APPLIED: WrenchStamped,
+            DISTURBANCE: WrenchStamped, WAYPOINTS: Path, MISSION_STATUS: DiagnosticStatus,
+            DIAGNOSTICS: DiagnosticArray, CLOCK: Clock}
+
+
+# Every topic of the graph and its message class: what a run records by default.
+TOPIC_TYPES = _types()
+LATCHED_TOPICS = frozenset({WAYPOINTS, MISSION_STATUS})
+
+
+def type_name(message_class):
+    """'nav_msgs/msg/Odometry' for nav_msgs.msg.Odometry."""
+    return f"{message_class.__module__.split('.')[0]}/msg/{message_class.__name__}"
+
+
+def message_class(name):
+    """The message class of a type name such as 'nav_msgs/msg/Odometry'."""
+    import importlib
+    package, _, cls = name.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), cls)

@@ -7,6 +7,7 @@ Either way the nodes get the scenario's parameters (overrides included) and the
 result is a RunLog made from what the monitor heard on the topics.
 """
 
+import json
 import os
 import shutil
 import signal
@@ -26,8 +27,11 @@ from auv_guidance.guidance_node import GuidanceNode
 from auv_mpc.mpc_node import MpcNode
 from auv_msgs_py.conversions import sample_ns
 from auv_msgs_py.ros_params import default_parameters, flatten
+from auv_msgs_py.topics import MISSION_STATUS, ODOM
+from auv_sim.bag import BagWriter
 from auv_sim.monitor import Monitor
 from auv_sim.plant_node import PlantNode
+from auv_sim.recorder import Recorder
 from auv_sim.scenario import Scenario
 
 NODE_EXECUTABLES = ("plant_node", "guidance_node", "mpc_node")
@@ -53,16 +57,34 @@ def ros_parameters(scenario: Scenario):
     return typed
 
 
-def write_parameter_file(scenario: Scenario, path):
-    """The scenario as a ROS 2 parameter file for `--params-file` (every node reads it)."""
+def write_parameter_file(parameters, path):
+    """Parameters as a ROS 2 parameter file for `--params-file` (every node reads it)."""
     nested = {}
-    for name, value in ros_parameters(scenario).items():
+    for name, value in parameters.items():
         node = nested
         *parents, leaf = name.split(".")
         for parent in parents:
             node = node.setdefault(parent, {})
         node[leaf] = value
     Path(path).write_text(yaml.safe_dump({"/**": {"ros__parameters": nested}}, sort_keys=False))
+
+
+def open_run_bag(directory, scenario: Scenario):
+    """A bag for one run, its metadata holding what the report needs beyond the topics."""
+    return BagWriter(directory, custom_data={
+        "preset": scenario.name, "seed": scenario.waves.seed, "waves": scenario.waves.enabled,
+        "sample_time_s": scenario.sample_time, "input_bound": json.dumps(scenario.input_bound.tolist()),
+        "sphere_of_acceptance_m": scenario.guidance.sphere_of_acceptance,
+        "circle_of_acceptance_m": scenario.guidance.circle_of_acceptance, "t_max_s": scenario.t_max})
+
+
+def finish_run_bag(bag, log=None, failure=None):
+    """The run's outcome (wall time, why it failed) into the bag's metadata."""
+    if log is not None:
+        bag.custom_data["wall_time_s"] = log.wall_time
+    if failure:
+        bag.custom_data["failure"] = failure
+    bag.write_metadata()
 
 
 class Progress:
@@ -102,9 +124,9 @@ def _enu(position_ned):
     return np.array([position_ned[1], position_ned[0], -position_ned[2]])
 
 
-def _spawn_nodes(scenario, domain_id, workdir):
+def _spawn_nodes(parameters, domain_id, workdir):
     params_file = Path(workdir) / "parameters.yaml"
-    write_parameter_file(scenario, params_file)
+    write_parameter_file(parameters, params_file)
     env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM")
     if domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(domain_id)
@@ -142,8 +164,11 @@ class Graph:
     through `nodes` to stop or replace one mid-run.
     """
 
-    def __init__(self, scenario: Scenario, processes=False, domain_id=None):
+    def __init__(self, scenario: Scenario, processes=False, domain_id=None, bag=None):
         self.scenario = scenario
+        # The plant holds t_0 until guidance, MPC, monitor (and recorder) all listen.
+        self.parameters = {**ros_parameters(scenario), "sil.min_subscribers": 4 if bag else 3}
+        self.recorder = None
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -152,8 +177,11 @@ class Graph:
         self._workdir = tempfile.TemporaryDirectory(prefix="auv-sil-")
         try:
             self.monitor = self.add(Monitor, use_sim_time=True)
+            if bag is not None:
+                self.recorder = self.attach(Recorder(bag, context=self.context, parameter_overrides=[
+                    Parameter("use_sim_time", value=True)]))
             if processes:
-                self._spawned = _spawn_nodes(scenario, domain_id, self._workdir.name)
+                self._spawned = _spawn_nodes(self.parameters, domain_id, self._workdir.name)
             else:
                 self.add(PlantNode)
                 self.add(GuidanceNode, use_sim_time=True)
@@ -164,7 +192,7 @@ class Graph:
 
     def add(self, node_class, use_sim_time=False):
         """Create a node of `node_class` with the scenario's parameters and spin it."""
-        parameters = {**ros_parameters(self.scenario), "use_sim_time": use_sim_time}
+        parameters = {**self.parameters, "use_sim_time": use_sim_time}
         return self.attach(node_class(context=self.context,
                                       parameter_overrides=[Parameter(n, value=v) for n, v in parameters.items()]))
 
@@ -194,9 +222,20 @@ class Graph:
                 return False
         return True
 
+    def caught_up(self, stop):
+        """The monitor holds every sample up to `stop`, and the recorder what the monitor holds."""
+        if not self.monitor.has_everything_up_to(stop):
+            return False
+        if self.recorder is None:
+            return True
+        bag, states = self.recorder.bag, [s for s in self.monitor.states if s <= stop]
+        return bag.count(MISSION_STATUS) >= len(self.monitor.progress) and bag.count(ODOM) >= len(states)
+
     def close(self):
         _stop_processes(self._spawned)
         self._spawned = {}
+        if self.recorder is not None:
+            self.recorder.close()
         for name in list(self.nodes):
             self.remove(name)
         self.executor.shutdown()
@@ -211,9 +250,13 @@ class Graph:
         return False
 
 
-def run_graph(scenario: Scenario, processes=False, domain_id=None, progress=None):
-    """Run the scenario through the ROS graph to mission complete or t_max; (RunLog, monitor)."""
-    with Graph(scenario, processes, domain_id) as graph:
+def run_graph(scenario: Scenario, processes=False, domain_id=None, progress=None, bag=None):
+    """Run the scenario through the ROS graph to mission complete or t_max; (RunLog, monitor).
+
+    With `bag` (a BagWriter) every topic of the graph is recorded into it; it is
+    finalized when the graph shuts down, whatever the outcome.
+    """
+    with Graph(scenario, processes, domain_id, bag) as graph:
         try:
             return _run_to_the_end(graph, progress), graph.monitor
         finally:
@@ -240,7 +283,7 @@ def _run_to_the_end(graph, progress):
             raise GraphFailure(f"no new sample for {STALL_TIMEOUT_S} s (last at {(last or 0) * 1e-9:.1f} s "
                                "sim time)")
     wall_time = time.monotonic() - started
-    graph.spin_until(lambda: monitor.has_everything_up_to(stop), SETTLE_TIMEOUT_S)
+    graph.spin_until(lambda: graph.caught_up(stop), SETTLE_TIMEOUT_S)
     if progress:
         progress.update(monitor, force=True)
     return monitor.run_log(stop, scenario.sample_time, scenario.input_bound, wall_time)

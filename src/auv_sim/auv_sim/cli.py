@@ -1,20 +1,26 @@
 """`auv-sil`: the project's command line.
 
     auv-sil simulate --preset paper [--no-waves] [--seed N] [--rho-c X] [--t-max S] [--json FILE]
-    auv-sil run      --preset paper [--processes] [same options]
+    auv-sil run      --preset paper [--processes] [--bag NAME | --no-record] [same options]
+    auv-sil report   BAG_DIR
+    auv-sil record   [TOPIC ...] --bag NAME
+    auv-sil echo     TOPIC
 
-`simulate` runs the plain loop; `run` runs the same scenario through the ROS 2 graph.
-Exit status: 0 mission complete, 1 mission not complete, 2 bad input.
+`simulate` runs the plain loop; `run` runs the same scenario through the ROS 2 graph,
+records it to bags/ and makes its report. `record` and `echo` are the pip-only user's
+`ros2 bag record` and `ros2 topic echo`.
+Exit status: 0 mission complete (or done), 1 mission not complete, 2 bad input.
 """
 
 import argparse
 import json
 import math
 import sys
+import time
 from pathlib import Path
 
 from auv_guidance.los import parse_length
-from auv_msgs_py.params import ConfigError
+from auv_msgs_py.params import ConfigError, find_config_dir
 from auv_sim.metrics import failure_reason, metrics_from_log
 from auv_sim.scenario import load_scenario
 from auv_sim.simulation import simulate
@@ -57,7 +63,22 @@ def build_parser():
     run.add_argument("--processes", action="store_true",
                      help="run the three nodes as separate OS processes (default: one executor)")
     run.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID of the graph (default: the environment's)")
+    run.add_argument("--bag", help="bag name under bags/ (default: <preset>-<seed>-<time>)")
+    run.add_argument("--no-record", action="store_true", help="do not record the run")
     run.set_defaults(handler=_run)
+    report = commands.add_parser("report", help="metrics, figures and report.md from a bag")
+    report.add_argument("bag", type=Path, help="a bag directory (metadata.yaml and .mcap)")
+    report.set_defaults(handler=_report_bag)
+    record = commands.add_parser("record", help="record topics of a running graph until Ctrl-C")
+    record.add_argument("topics", nargs="*", help="topics to record (default: every topic of the graph)")
+    record.add_argument("--bag", required=True, help="bag directory to create (a name goes under bags/)")
+    record.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
+    record.set_defaults(handler=_record)
+    echo = commands.add_parser("echo", help="print a topic's messages as YAML until Ctrl-C")
+    echo.add_argument("topic")
+    echo.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
+    echo.add_argument("--count", type=int, help="stop after this many messages")
+    echo.set_defaults(handler=_echo)
     return parser
 
 
@@ -126,15 +147,65 @@ def _simulate(args):
     return _report(args, scenario, simulate(scenario))
 
 
+def bag_directory(name):
+    """A bag name goes under bags/ (next to config/); a path stays as it is."""
+    path = Path(name)
+    return path if len(path.parts) > 1 else find_config_dir().parent / "bags" / path
+
+
 def _run(args):
-    from auv_sim.bringup import GraphFailure, Progress, run_graph   # rclpy only where it is needed
+    from auv_sim.bag import BagError
+    from auv_sim.bringup import GraphFailure, Progress, finish_run_bag, open_run_bag, run_graph
+    from auv_sim.report import make_report
     scenario = _scenario(args)
+    bag = None
+    if not args.no_record:
+        name = args.bag or f"{scenario.name}-{scenario.waves.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+        try:
+            bag = open_run_bag(bag_directory(name), scenario)
+        except BagError as exc:
+            raise ConfigError(f"--bag: {exc}") from exc
     try:
-        log, _ = run_graph(scenario, processes=args.processes, domain_id=args.domain_id, progress=Progress())
+        log, _ = run_graph(scenario, processes=args.processes, domain_id=args.domain_id, progress=Progress(),
+                           bag=bag)
     except GraphFailure as exc:
         print(f"auv-sil: the graph failed: {exc}", file=sys.stderr)
+        if bag is not None:
+            finish_run_bag(bag, failure=str(exc))
         return EXIT_INCOMPLETE
-    return _report(args, scenario, log)
+    status = _report(args, scenario, log)
+    if bag is not None:
+        finish_run_bag(bag, log=log, failure=failure_reason(log, scenario.mission))
+        make_report(bag.directory)
+        print(f"recorded {bag.message_count} messages to {bag.directory}; report: {bag.directory / 'report.md'}")
+    return status
+
+
+def _report_bag(args):
+    from auv_sim.bag import BagError
+    from auv_sim.report import make_report
+    try:
+        metrics = make_report(args.bag)
+    except BagError as exc:
+        raise ConfigError(str(exc)) from exc
+    print(f"{args.bag}: report.md, metrics.json and figures written")
+    print(format_metrics(metrics))
+    return EXIT_COMPLETE
+
+
+def _record(args):
+    from auv_sim.bag import BagError, BagWriter
+    from auv_sim.ros_tools import record
+    try:
+        bag = BagWriter(bag_directory(args.bag))
+    except BagError as exc:
+        raise ConfigError(f"--bag: {exc}") from exc
+    return record(bag, args.topics, args.domain_id)
+
+
+def _echo(args):
+    from auv_sim.ros_tools import echo
+    return echo(args.topic, args.domain_id, args.count)
 
 
 def main(argv=None):

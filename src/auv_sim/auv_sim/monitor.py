@@ -1,22 +1,21 @@
-"""The bringup's view of a running graph: a node that listens to every topic a run needs.
+"""A run as its topics tell it: live (the bringup's Monitor node) or from a bag (the report).
 
-It keeps each sample by stamp (so re-sent messages count once), knows the mission's
-progress from /auv/mission_status, and turns what it heard into the same RunLog the
-plain loop produces, so that both give their metrics through the same code.
+RunAssembler keeps each sample by stamp, knows the mission's progress from
+/auv/mission_status, and turns what it took into the same RunLog the plain loop
+produces, so that a plain run, a live graph and a recording give their metrics
+through the same code.
 """
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import PoseStamped, WrenchStamped
-from nav_msgs.msg import Odometry
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from auv_msgs_py.conversions import (BadMessage, reference_from_msg, stamp_ns, state_from_odometry,
                                      status_values, wrench_from_msg)
 from auv_msgs_py.frames import enu_to_ned
-from auv_msgs_py.topics import (DIAGNOSTICS, DISTURBANCE, LATCHED_QOS, MISSION_STATUS, ODOM, REFERENCE,
-                                WRENCH_APPLIED)
+from auv_msgs_py.topics import (DIAGNOSTICS, DISTURBANCE, LATCHED_QOS, LATCHED_TOPICS, MISSION_STATUS, ODOM,
+                                REFERENCE, TOPIC_TYPES, WRENCH_APPLIED)
 from auv_sim.simulation import RunLog
 
 # A listener must not lose samples while it catches up: a deep reliable history.
@@ -40,36 +39,40 @@ class MissionProgress:
         self.leg_end = np.array([float(values[f"leg_end_{a}"]) for a in "xyz"])
 
 
-class Monitor(Node):
+class RunAssembler:
+    """What a run's topics say, sample by sample, from a live graph or from a bag.
 
-    def __init__(self, **kwargs):
-        super().__init__("sil_monitor", **kwargs)
+    Each sample is kept by stamp (so re-sent messages count once); unusable messages are
+    skipped here as the nodes skip them.
+    """
+
+    def __init__(self):
         self.states, self.applied, self.disturbance, self.references, self.solver = {}, {}, {}, {}, {}
         self.progress = []              # MissionProgress, in stamp order
         self.faults = []                # (stamp, node, message) of every ERROR on /diagnostics
-        self.create_subscription(Odometry, ODOM, self._on_odometry, RECORD_QOS)
-        self.create_subscription(WrenchStamped, WRENCH_APPLIED, self._keyed(self.applied, wrench_from_msg),
-                                 RECORD_QOS)
-        self.create_subscription(WrenchStamped, DISTURBANCE, self._keyed(self.disturbance, wrench_from_msg),
-                                 RECORD_QOS)
-        self.create_subscription(PoseStamped, REFERENCE, self._keyed(self.references, reference_from_msg),
-                                 RECORD_QOS)
-        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, RECORD_QOS)
-        self.create_subscription(DiagnosticStatus, MISSION_STATUS, self._on_progress, LATCHED_QOS)
+        self._handlers = {
+            ODOM: self._keyed(self.states, state_from_odometry),
+            WRENCH_APPLIED: self._keyed(self.applied, wrench_from_msg),
+            DISTURBANCE: self._keyed(self.disturbance, wrench_from_msg),
+            REFERENCE: self._keyed(self.references, reference_from_msg),
+            DIAGNOSTICS: self._on_diagnostics,
+            MISSION_STATUS: self._on_progress,
+        }
 
-    def _keyed(self, store, convert):
-        def callback(msg):
+    topics = (ODOM, WRENCH_APPLIED, DISTURBANCE, REFERENCE, DIAGNOSTICS, MISSION_STATUS)
+
+    def add(self, topic, msg):
+        """Take one message of one of `topics`."""
+        self._handlers[topic](msg)
+
+    @staticmethod
+    def _keyed(store, convert):
+        def take(msg):
             try:
                 store.setdefault(stamp_ns(msg.header.stamp), convert(msg))
             except BadMessage:
-                pass                    # the nodes drop and count bad messages; so does the run
-        return callback
-
-    def _on_odometry(self, msg):
-        try:
-            self.states.setdefault(stamp_ns(msg.header.stamp), state_from_odometry(msg))
-        except BadMessage:
-            pass
+                pass
+        return take
 
     def _on_diagnostics(self, msg):
         stamp = stamp_ns(msg.header.stamp)
@@ -128,3 +131,14 @@ class Monitor(Node):
         log.reached = [(index, stamp * 1e-9) for index, stamp in final.reached]
         log.complete = final.complete
         return log
+
+
+class Monitor(RunAssembler, Node):
+    """The bringup's listener: a RunAssembler fed by subscriptions."""
+
+    def __init__(self, **kwargs):
+        Node.__init__(self, "sil_monitor", **kwargs)
+        RunAssembler.__init__(self)
+        for topic in self.topics:
+            qos = LATCHED_QOS if topic in LATCHED_TOPICS else RECORD_QOS
+            self.create_subscription(TOPIC_TYPES[topic], topic, lambda msg, t=topic: self.add(t, msg), qos)

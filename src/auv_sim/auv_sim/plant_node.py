@@ -92,6 +92,8 @@ class PlantNode(Node):
         if stamp_ns(msg.header.stamp) != self.stamp:
             self._stale += 1            # a re-sent or late command for another sample
             return
+        if not self._loop_closed and self._odom.get_subscription_count() < self._sil.min_subscribers:
+            return                      # hold t_0 until every expected listener is there
         self._loop_closed = True
         self._step(tau)
 

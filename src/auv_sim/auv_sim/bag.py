@@ -1,0 +1,254 @@
+"""rosbag2-compatible bags: a directory with metadata.yaml and one MCAP file.
+
+The MCAP file uses the `ros2` profile: one schema per message type, encoding `ros2msg`,
+holding the complete definition (the type's .msg text, then every type it uses, each
+after a line of 80 '=' and `MSG: <type>`), read from the installed interface packages;
+messages are CDR as they came off the wire, in zstd-compressed chunks. The file is
+written unbuffered, so every finished chunk is on disk even if the writer is killed;
+read_messages() reads such a file up to its last complete chunk.
+"""
+
+import json
+import os
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from mcap.exceptions import McapError
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+ROS_DISTRO = "jazzy"
+METADATA_VERSION = 9        # rosbag2's metadata format in Jazzy
+DELIMITER = "=" * 80 + "\n"
+PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
+              "int32", "uint32", "int64", "uint64", "string", "wstring"}
+FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
+
+
+class BagError(OSError):
+    """A bag that cannot be written or read; the message names the path."""
+
+
+def share_directory(package):
+    """Where an interface package's share/ is: ament's index, else the Python prefix (PyPI wheels)."""
+    for prefix in [*filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)), sys.prefix]:
+        candidate = Path(prefix) / "share" / package
+        if candidate.is_dir():
+            return candidate
+    raise BagError(f"interface package {package} is not installed (no share/{package})")
+
+
+def _interface_file(type_name, extension):
+    package, *middle, name = type_name.split("/")
+    return share_directory(package) / (middle[0] if middle else "msg") / f"{name}{extension}"
+
+
+def message_definition(type_name):
+    """The complete ros2msg definition of a type such as 'nav_msgs/msg/Odometry'."""
+    seen = set()
+
+    def expand(name):
+        text = _interface_file(name, ".msg").read_text()
+        package = name.split("/")[0]
+        used = set()
+        for match in FIELD_TYPE.finditer(text):
+            field_type = match.group(1)
+            if field_type not in PRIMITIVES:
+                used.add(field_type if "/" in field_type else f"{package}/{field_type}")
+        for dependency in sorted(used):
+            if dependency not in seen:
+                seen.add(dependency)
+                text += "\n" + DELIMITER + f"MSG: {dependency}\n" + expand(dependency)
+        return text
+
+    return expand(type_name)
+
+
+def type_hash(type_name):
+    """The type's RIHS01 hash, as the interface package generated it."""
+    description = json.loads(_interface_file(type_name, ".json").read_text())
+    return next(entry["hash_string"] for entry in description["type_hashes"] if entry["type_name"] == type_name)
+
+
+def qos_metadata(durability):
+    """offered_qos_profiles as rosbag2 (Jazzy) writes it, for a reliable publisher."""
+    def infinite():             # a fresh mapping each time: no YAML anchors in the output
+        return {"sec": 9223372036, "nsec": 854775807}
+    return [{"history": "unknown", "depth": 0, "reliability": "reliable", "durability": durability,
+             "deadline": infinite(), "lifespan": infinite(), "liveliness": "automatic",
+             "liveliness_lease_duration": infinite(), "avoid_ros_namespace_conventions": False}]
+
+
+class _WriteThrough:
+    """An output the MCAP writer writes straight to the OS (it would buffer a raw file
+    itself): every finished chunk is on disk the moment it is written."""
+
+    def __init__(self, path):
+        self._file = open(path, "wb", buffering=0)
+        self._position = 0
+
+    def write(self, data):
+        view = memoryview(data)
+        while view:
+            view = view[self._file.write(view):]
+        self._position += len(data)
+        return len(data)
+
+    def tell(self):
+        return self._position
+
+    def flush(self):
+        pass
+
+    def close(self):
+        self._file.close()
+
+
+@dataclass
+class _Topic:
+    name: str
+    type_name: str
+    durability: str
+    channel_id: int
+    count: int = 0
+
+
+@dataclass
+class BagWriter:
+    """Writes one rosbag2 bag directory: `<directory>/<name>_0.mcap` and metadata.yaml."""
+
+    directory: Path
+    chunk_size: int = 256 * 1024
+    custom_data: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.directory = Path(self.directory)
+        if self.directory.exists() and any(self.directory.iterdir()):
+            raise BagError(f"{self.directory}: a bag (or something else) is already there")
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            self.path = self.directory / f"{self.directory.name}_0.mcap"
+            self._stream = _WriteThrough(self.path)
+        except OSError as exc:
+            raise BagError(f"{self.directory}: cannot write a bag there ({exc.strerror})") from exc
+        self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=CompressionType.ZSTD)
+        self._writer.start(profile="ros2", library="auv-sil")
+        self._schemas, self._topics = {}, {}
+        self._first = self._last = None
+        self.closed = False
+        self.write_metadata()        # a readable bag directory from the first moment
+
+    def add_topic(self, name, type_name, durability="volatile"):
+        if name in self._topics:
+            return
+        if type_name not in self._schemas:
+            self._schemas[type_name] = self._writer.register_schema(
+                name=type_name, encoding="ros2msg", data=message_definition(type_name).encode())
+        channel = self._writer.register_channel(
+            topic=name, message_encoding="cdr", schema_id=self._schemas[type_name],
+            metadata={"offered_qos_profiles": yaml.safe_dump(qos_metadata(durability), sort_keys=False),
+                      "topic_type_hash": type_hash(type_name)})
+        self._topics[name] = _Topic(name, type_name, durability, channel)
+
+    def write(self, topic, data, log_time):
+        """One serialized (CDR) message at `log_time` (ns)."""
+        entry = self._topics[topic]
+        self._writer.add_message(entry.channel_id, log_time=log_time, data=bytes(data),
+                                 publish_time=log_time, sequence=entry.count)
+        entry.count += 1
+        self._first = log_time if self._first is None else min(self._first, log_time)
+        self._last = log_time if self._last is None else max(self._last, log_time)
+
+    def count(self, topic):
+        """Messages written on one topic so far."""
+        return self._topics[topic].count if topic in self._topics else 0
+
+    @property
+    def message_count(self):
+        return sum(topic.count for topic in self._topics.values())
+
+    def close(self):
+        """Finish the MCAP file (summary, footer) and write the final metadata.yaml."""
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            self._writer.finish()
+        finally:
+            self._stream.close()
+            self.write_metadata()
+
+    def write_metadata(self):
+        start = self._first or 0
+        duration = (self._last - self._first) if self._first is not None else 0
+        topics = [{"topic_metadata": {"name": t.name, "type": t.type_name, "serialization_format": "cdr",
+                                      "offered_qos_profiles": qos_metadata(t.durability),
+                                      "type_description_hash": type_hash(t.type_name)},
+                   "message_count": t.count} for t in self._topics.values()]
+        info = {"version": METADATA_VERSION, "storage_identifier": "mcap",
+                "duration": {"nanoseconds": duration}, "starting_time": {"nanoseconds_since_epoch": start},
+                "message_count": self.message_count, "topics_with_message_count": topics,
+                "compression_format": "", "compression_mode": "",
+                "relative_file_paths": [self.path.name],
+                "files": [{"path": self.path.name, "starting_time": {"nanoseconds_since_epoch": start},
+                           "duration": {"nanoseconds": duration}, "message_count": self.message_count}],
+                "custom_data": {k: str(v) for k, v in self.custom_data.items()}, "ros_distro": ROS_DISTRO}
+        (self.directory / "metadata.yaml").write_text(
+            yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    topic: str
+    type_name: str
+    log_time: int
+    data: bytes
+
+
+def read_metadata(directory):
+    path = Path(directory) / "metadata.yaml"
+    try:
+        return yaml.safe_load(path.read_text())["rosbag2_bagfile_information"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+        raise BagError(f"{directory}: not a rosbag2 bag (no readable metadata.yaml)") from exc
+
+
+def bag_file(directory):
+    """The MCAP file of a bag directory (or the file itself)."""
+    directory = Path(directory)
+    if directory.is_file():
+        return directory
+    files = read_metadata(directory).get("relative_file_paths") or []
+    if not files:
+        raise BagError(f"{directory}: metadata.yaml lists no storage file")
+    return directory / files[0]
+
+
+def read_messages(path):
+    """Every message of an MCAP file in file order, up to its last complete chunk.
+
+    Returns (messages, complete): `complete` is False for a file that ends early
+    (a writer that was killed); what it holds is still returned.
+    """
+    schemas, channels, messages = {}, {}, []
+    try:
+        with open(path, "rb") as stream:
+            for record in StreamReader(stream).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record.name
+                elif isinstance(record, Channel):
+                    channels[record.id] = (record.topic, schemas.get(record.schema_id, ""))
+                elif isinstance(record, Message):
+                    topic, type_name = channels[record.channel_id]
+                    messages.append(BagMessage(topic, type_name, record.log_time, record.data))
+    except (McapError, EOFError, ValueError) as exc:
+        if not messages and not channels:
+            raise BagError(f"{path}: not an MCAP file ({exc})") from exc
+        return messages, False
+    except OSError as exc:
+        raise BagError(f"{path}: cannot read ({exc.strerror})") from exc
+    return messages, True
