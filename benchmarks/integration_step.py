@@ -1,8 +1,10 @@
 """Convergence check for the plant's RK4 step on the paper mission.
 
-For each candidate step h, runs the paper preset (seed 1, with waves) with h and h/2
-and prints the largest position difference over the whole run, and the run time.
-The preset's step is the largest h whose halving moves the trajectory by < 1 mm.
+Runs the paper preset (seed 1, waves on) with step h and with h/2 and prints the largest
+position difference over the whole mission. The MPC is solved to 1e-7 here, so that the
+solver's tolerance does not feed back into the comparison (at the preset's 5e-4 two runs
+that differ by 1e-12 in a state can differ by centimetres in the end). The preset's step
+is the largest h = Ts/n whose halving moves the trajectory by less than 1 mm.
 
     .venv/bin/python benchmarks/integration_step.py
 """
@@ -15,29 +17,37 @@ import numpy as np
 from auv_sim.scenario import load_scenario
 from auv_sim.simulation import simulate
 
+TIGHT_SOLVER = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 200000}
 
-def trajectory(step, preset):
-    scenario = load_scenario(preset, {"plant": {"integration_step_s": step}})
-    started = time.perf_counter()
+
+def positions(preset, step):
+    scenario = load_scenario(preset, {"plant": {"integration_step_s": step}, "mpc": TIGHT_SOLVER})
     log = simulate(scenario)
-    return np.array(log.eta)[:, :3], time.perf_counter() - started, log.fault
+    return np.array(log.eta)[:, :3], log.fault
+
+
+def step_error(preset, step):
+    """max over the run of |p(h) - p(h/2)| in metres; inf if the plant diverges at h."""
+    coarse, fault = positions(preset, step)
+    if fault:
+        return np.inf
+    fine, _ = positions(preset, step / 2)
+    samples = min(len(coarse), len(fine))
+    return float(np.max(np.linalg.norm(coarse[:samples] - fine[:samples], axis=1)))
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--preset", default="paper")
-    parser.add_argument("--steps", type=float, nargs="+", default=[0.05, 0.025, 0.02, 0.01])
+    parser.add_argument("--substeps", type=int, nargs="+", default=[2, 4, 5, 6, 8, 10])
     args = parser.parse_args()
-    print(f"{'h [s]':>8} {'max |p(h) - p(h/2)| [m]':>26} {'run time h [s]':>15}")
-    for step in args.steps:
-        coarse, seconds, fault = trajectory(step, args.preset)
-        if fault:
-            print(f"{step:8.4f} {'diverged':>26} {seconds:15.2f}")
-            continue
-        fine, _, _ = trajectory(step / 2, args.preset)
-        samples = min(len(coarse), len(fine))
-        difference = np.max(np.linalg.norm(coarse[:samples] - fine[:samples], axis=1))
-        print(f"{step:8.4f} {difference:26.2e} {seconds:15.2f}")
+    sample_time = load_scenario(args.preset).sample_time
+    print(f"{'h [s]':>8} {'max |p(h) - p(h/2)| [m]':>26} {'wall time [s]':>14}")
+    for substeps in args.substeps:
+        step = sample_time / substeps
+        started = time.perf_counter()
+        error = step_error(args.preset, step)
+        print(f"{step:8.4f} {error:26.2e} {time.perf_counter() - started:14.1f}", flush=True)
 
 
 if __name__ == "__main__":

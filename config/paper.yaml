@@ -6,7 +6,7 @@
     sample_time_s: 0.1                 # not in the paper; the authors' code
     input_bound: [2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0]   # |tau_i| <= 2000 (N, N m)
     plant:
-      integration_step_s: 0.01         # RK4 step, from the convergence check (README)
+      integration_step_s: 0.0125       # RK4 step, from the convergence check (README)
       initial_position_m: [0.0, 0.0, 0.0]   # ENU map
       initial_yaw_deg: 0.0             # ENU map: facing +x
     waves:
@@ -30,6 +30,10 @@
       q: [5.0, 5.0, 5.0, 0.1, 0.1, 0.1]
       r: [18.0, 18.0, 18.0, 18.0, 18.0, 18.0]
       d_bar: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
+      eps_abs: 5.0e-4                  # OSQP tolerances: not in the paper (README, "Solver")
+      eps_rel: 5.0e-4
+      max_iter: 4000
+      polishing: true
     simulation:
       t_max_s: 600.0
     sil:                               # the ROS graph (DESIGN section 3)

@@ -94,3 +94,10 @@ def test_wrap_angle_range_and_equivalence(a):
     assert -np.pi <= wrapped < np.pi
     assert np.cos(wrapped) == pytest.approx(np.cos(a), abs=1e-9)
     assert np.sin(wrapped) == pytest.approx(np.sin(a), abs=1e-9)
+
+
+@given(component, component, component, angle, pitch, angle, rate, rate, rate)
+def test_written_out_kinematics_equal_j_times_nu(x, y, z, phi, theta, psi, p, q, r):
+    eta = np.array([x, y, z, phi, theta, psi])
+    nu = np.array([p, -q, r, q, r, p])
+    np.testing.assert_allclose(frames.kinematics(eta, nu), frames.kinematics_matrix(eta) @ nu, atol=1e-12)

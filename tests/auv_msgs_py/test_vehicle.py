@@ -72,3 +72,10 @@ def test_bad_parameters_name_the_field(field, value, message):
     with pytest.raises(ConfigError) as err:
         VehicleParameters.from_section(Section(data, "vehicle"))
     assert message in str(err.value)
+
+
+@given(st.floats(-30, 30), attitude, velocity)
+def test_chi_is_c_plus_d_times_nu_plus_g(vehicle, z, angles, nu):
+    eta = np.array([0.0, 0.0, z, *angles])
+    expected = (vehicle.coriolis(nu) + vehicle.damping(nu)) @ nu + vehicle.restoring(eta)
+    np.testing.assert_allclose(vehicle.chi(eta, nu), expected, rtol=1e-12, atol=1e-9)

@@ -53,9 +53,11 @@ def test_integration_step_must_divide_the_sample(vehicle):
 
 
 def test_preset_integration_step_is_converged():
-    # Halving the preset's RK4 step moves the paper trajectory (first 60 s) by < 1 mm.
+    # Halving the preset's RK4 step moves the paper trajectory (first 60 s) by < 1 mm. The
+    # MPC is solved tightly so that its tolerance does not feed back into the comparison.
     def positions(step):
         scenario = load_scenario("paper", {"plant": {"integration_step_s": step},
+                                           "mpc": {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 200000},
                                            "simulation": {"t_max_s": 60.0}})
         return np.array(simulate(scenario).eta)[:, :3]
     preset = load_scenario("paper").integration_step

@@ -45,8 +45,8 @@ class MpcParameters:
     r: np.ndarray           # R (6, 6), symmetric positive definite
     d_bar: np.ndarray       # disturbance bound (6,)
     input_bound: np.ndarray # |tau_i| <= input_bound_i (6,)
-    eps_abs: float = 1e-4
-    eps_rel: float = 1e-4
+    eps_abs: float = 5e-4   # closed loop within 1 % of a 1e-7 solve on every metric (README)
+    eps_rel: float = 5e-4
     max_iter: int = 4000
     polishing: bool = True  # an exact active-set solution where OSQP's polish succeeds
 
@@ -163,6 +163,7 @@ class MinimaxMpc:
         self._solver = osqp.OSQP()
         self._solver.setup(sparse.triu(p_matrix, format="csc"), linear, a_matrix, -bound, bound,
                            verbose=False, warm_starting=True, polishing=params.polishing,
+                           alpha=1.8, check_termination=10,
                            eps_abs=params.eps_abs, eps_rel=params.eps_rel, max_iter=params.max_iter)
 
     def _a_values(self, jt):

@@ -6,6 +6,8 @@ frames: world `map` ENU, body `base_link` FLU. Every conversion between the two
 lives here, so that no other module ever flips an axis by hand.
 """
 
+import math
+
 import numpy as np
 
 # NED <-> ENU swaps x/y and negates z; FRD <-> FLU negates y and z. Both are
@@ -52,6 +54,23 @@ def kinematics_matrix(eta):
     jac[:3, :3] = rotation_zyx(phi, theta, psi)
     jac[3:, 3:] = euler_rate_matrix(phi, theta)
     return jac
+
+
+def kinematics(eta, nu):
+    """eta_dot = J(eta) nu, written out (the plant's hot path; equal to kinematics_matrix @ nu)."""
+    phi, theta, psi = eta[3], eta[4], eta[5]
+    u, v, w, p, q, r = nu.tolist()
+    cphi, sphi = math.cos(phi), math.sin(phi)
+    cth, sth = math.cos(theta), math.sin(theta)
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    return np.array([
+        cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v + (spsi * sphi + cpsi * cphi * sth) * w,
+        spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (-cpsi * sphi + sth * spsi * cphi) * w,
+        -sth * u + cth * sphi * v + cth * cphi * w,
+        p + (sphi * q + cphi * r) * sth / cth,
+        cphi * q - sphi * r,
+        (sphi * q + cphi * r) / cth,
+    ])
 
 
 def euler_from_rotation(rot):

@@ -7,6 +7,7 @@ The simulator and the MPC build their matrices from the same object, which is
 what makes the MPC's chi(eta, nu) exactly the plant's.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -129,8 +130,33 @@ class Vehicle:
         ])
 
     def chi(self, eta, nu):
-        """chi = C(nu) nu + D(nu) nu + g(eta): the force that holds the velocity."""
-        return (self.coriolis(nu) + self.damping(nu)) @ nu + self.restoring(eta)
+        """chi = C(nu) nu + D(nu) nu + g(eta): the force that holds the velocity.
+
+        Evaluated without forming C and D (the plant calls this 40 times a sample):
+        C(nu) nu = [nu2 x a1; nu1 x a1 + nu2 x a2] with a = M nu; D(nu) nu and g(eta) term by term.
+        """
+        a1x, a1y, a1z, a2x, a2y, a2z = (self.mass @ nu).tolist()
+        u, v, w, p, q, r = nu.tolist()
+        du, dv, dw, dp, dq, dr = self._damping_diag.tolist()
+        yrr, zqq, mww, nvv = self._damping_cross.tolist()
+        force = np.array([
+            q * a1z - r * a1y,
+            r * a1x - p * a1z,
+            p * a1y - q * a1x,
+            v * a1z - w * a1y + q * a2z - r * a2y,
+            w * a1x - u * a1z + r * a2x - p * a2z,
+            u * a1y - v * a1x + p * a2y - q * a2x,
+        ])
+        cphi, sphi = math.cos(eta[3]), math.sin(eta[3])
+        cth, sth = math.cos(eta[4]), math.sin(eta[4])
+        wb, (xa, ya, za) = self._net_weight, self._restoring_moment_arm.tolist()
+        force += [du * abs(u) * u + wb * sth,
+                  dv * abs(v) * v + yrr * abs(r) * r - wb * cth * sphi,
+                  dw * abs(w) * w + zqq * abs(q) * q - wb * cth * cphi,
+                  dp * abs(p) * p - ya * cth * cphi + za * cth * sphi,
+                  mww * abs(w) * w + dq * abs(q) * q + za * sth + xa * cth * cphi,
+                  nvv * abs(v) * v + dr * abs(r) * r - xa * cth * sphi - ya * sth]
+        return force
 
     def acceleration(self, eta, nu, force):
         """nu_dot for a total external generalised force (control plus disturbance)."""

@@ -9,7 +9,7 @@ the input bound: what is applied is the clipped command, and the plant says so.
 
 import numpy as np
 
-from auv_msgs_py.frames import kinematics_matrix, wrap_angle
+from auv_msgs_py.frames import kinematics, wrap_angle
 from auv_msgs_py.vehicle import Vehicle
 
 
@@ -38,8 +38,7 @@ class Plant:
 
     def _derivative(self, state, force):
         eta, nu = state[:6], state[6:]
-        return np.concatenate([kinematics_matrix(eta) @ nu,
-                               self.vehicle.acceleration(eta, nu, force)])
+        return np.concatenate([kinematics(eta, nu), self.vehicle.acceleration(eta, nu, force)])
 
     def saturate(self, tau):
         """The input the actuators can deliver: each axis clipped to the bound."""
