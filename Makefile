@@ -9,7 +9,7 @@ SEED ?= 1
 # DDS over shared memory only: no packet leaves this process tree.
 export FASTDDS_BUILTIN_TRANSPORTS := SHM
 
-.PHONY: setup run test clean
+.PHONY: setup run test bench clean
 
 setup: $(STAMP)
 
@@ -24,6 +24,10 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+bench: $(STAMP)
+	$(BIN)/pip install --quiet -e '.[test,bench]'
+	$(BIN)/auv-sil bench --json bench.json
 
 clean:
 	rm -rf $(VENV) build install log .pytest_cache .hypothesis

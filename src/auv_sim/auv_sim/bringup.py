@@ -14,11 +14,13 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import rclpy
+from rclpy.signals import SignalHandlerOptions
 import yaml
 from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
@@ -170,7 +172,8 @@ class Graph:
         self.parameters = {**ros_parameters(scenario), "sil.min_subscribers": 4 if bag else 3}
         self.recorder = None
         self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
+        # Ctrl-C stays a KeyboardInterrupt for the caller: the run then ends, recorded.
+        rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
         # rclpy's C++ events executor: twice the speed of SingleThreadedExecutor here, same trajectory.
         self.executor = EventsExecutor(context=self.context)
         self.nodes = {}
@@ -278,16 +281,34 @@ def _run_to_the_end(graph, progress):
             stop = end
         return stop is not None
 
-    while not finished():
-        last = monitor.latest_stamp
-        if not graph.spin_until(lambda: finished() or monitor.latest_stamp != last, STALL_TIMEOUT_S, progress):
-            raise GraphFailure(f"no new sample for {STALL_TIMEOUT_S} s (last at {(last or 0) * 1e-9:.1f} s "
-                               "sim time)")
+    interrupted = []
+
+    def on_interrupt(*_):
+        interrupted.append(True)     # only a flag: the loop below ends the run in order
+    previous = signal.signal(signal.SIGINT, on_interrupt) if threading.current_thread() is threading.main_thread() \
+        else None
+    try:
+        while not finished() and not interrupted:
+            last = monitor.latest_stamp
+            if not graph.spin_until(lambda: finished() or interrupted or monitor.latest_stamp != last,
+                                    STALL_TIMEOUT_S, progress):
+                raise GraphFailure(f"no new sample for {STALL_TIMEOUT_S} s (last at {(last or 0) * 1e-9:.1f} s "
+                                   "sim time)")
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+    if interrupted and stop is None:
+        if monitor.latest_stamp is None or not monitor.progress:
+            raise GraphFailure("interrupted (Ctrl-C) before the first sample")
+        stop = monitor.latest_stamp
     wall_time = time.monotonic() - started
     graph.spin_until(lambda: graph.caught_up(stop), SETTLE_TIMEOUT_S)
     if progress:
         progress.update(monitor, force=True)
-    return monitor.run_log(stop, scenario.sample_time, scenario.input_bound, wall_time)
+    log = monitor.run_log(stop, scenario.sample_time, scenario.input_bound, wall_time)
+    if interrupted and not log.complete:
+        log.fault = f"interrupted (Ctrl-C) at {stop * 1e-9:.1f} s sim time"
+    return log
 
 
 def _log_tail(workdir, executable, lines=15):

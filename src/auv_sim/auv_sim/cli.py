@@ -5,6 +5,7 @@
     auv-sil report   BAG_DIR
     auv-sil record   [TOPIC ...] --bag NAME
     auv-sil echo     TOPIC
+    auv-sil bench    [--json FILE]
 
 `simulate` runs the plain loop; `run` runs the same scenario through the ROS 2 graph,
 records it to bags/ and makes its report. `record` and `echo` are the pip-only user's
@@ -79,6 +80,10 @@ def build_parser():
     echo.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
     echo.add_argument("--count", type=int, help="stop after this many messages")
     echo.set_defaults(handler=_echo)
+    bench = commands.add_parser("bench", help="MPC, plant and SIL speed against a cvxpy baseline (needs .[bench])")
+    bench.add_argument("--json", type=Path, help="write the figures here as JSON")
+    bench.add_argument("--domain-id", type=int, default=90, help="first ROS_DOMAIN_ID the graph runs use")
+    bench.set_defaults(handler=_bench)
     return parser
 
 
@@ -201,6 +206,17 @@ def _record(args):
     except BagError as exc:
         raise ConfigError(f"--bag: {exc}") from exc
     return record(bag, args.topics, args.domain_id)
+
+
+def _bench(args):
+    from auv_sim.bench import format_results, run_benchmarks
+    if args.json:
+        _check_writable(args.json, "--json")
+    results = run_benchmarks(args.domain_id, report=lambda line: print(f"... {line}", file=sys.stderr))
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2) + "\n")
+    print(format_results(results))
+    return EXIT_COMPLETE
 
 
 def _echo(args):
