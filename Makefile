@@ -9,7 +9,7 @@ SEED ?= 1
 # DDS over shared memory only: no packet leaves this process tree.
 export FASTDDS_BUILTIN_TRANSPORTS := SHM
 
-.PHONY: setup run test bench clean
+.PHONY: setup run test study bench clean
 
 setup: $(STAMP)
 
@@ -24,6 +24,9 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+study: $(STAMP)
+	$(BIN)/auv-sil study --seeds 20 --out study
 
 bench: $(STAMP)
 	$(BIN)/pip install --quiet -e '.[test,bench]'

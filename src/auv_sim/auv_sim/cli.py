@@ -5,6 +5,7 @@
     auv-sil report   BAG_DIR
     auv-sil record   [TOPIC ...] --bag NAME
     auv-sil echo     TOPIC
+    auv-sil study    [--seeds N] [--jobs J] --out DIR
     auv-sil bench    [--json FILE]
 
 `simulate` runs the plain loop; `run` runs the same scenario through the ROS 2 graph,
@@ -80,6 +81,12 @@ def build_parser():
     echo.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
     echo.add_argument("--count", type=int, help="stop after this many messages")
     echo.set_defaults(handler=_echo)
+    study = commands.add_parser("study", help="the paper's claims over wave seeds, presets and rho_c")
+    study.add_argument("--seeds", type=int, default=20, help="wave seeds 1..N (default 20)")
+    study.add_argument("--jobs", type=int, help="parallel runs (default: one per core)")
+    study.add_argument("--t-max", type=_finite_float, help="simulated time limit of each run, s")
+    study.add_argument("--out", type=Path, required=True, help="study directory (resumable)")
+    study.set_defaults(handler=_study)
     bench = commands.add_parser("bench", help="MPC, plant and SIL speed against a cvxpy baseline (needs .[bench])")
     bench.add_argument("--json", type=Path, help="write the figures here as JSON")
     bench.add_argument("--domain-id", type=int, default=90, help="first ROS_DOMAIN_ID the graph runs use")
@@ -206,6 +213,16 @@ def _record(args):
     except BagError as exc:
         raise ConfigError(f"--bag: {exc}") from exc
     return record(bag, args.topics, args.domain_id)
+
+
+def _study(args):
+    from auv_sim.study import run_study
+    if args.seeds < 1 or (args.jobs is not None and args.jobs < 1):
+        raise ConfigError(f"--seeds and --jobs: expected at least 1, got {args.seeds} and {args.jobs}")
+    done = run_study(args.out, seeds=args.seeds, jobs=args.jobs, t_max=args.t_max)
+    print(f"{done} run(s) done, the rest were there already; {args.out / 'summary.md'}:")
+    print((args.out / "summary.md").read_text())
+    return EXIT_COMPLETE
 
 
 def _bench(args):

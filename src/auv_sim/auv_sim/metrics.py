@@ -10,6 +10,8 @@ import numpy as np
 
 # |tau_i| within this fraction of the bound counts as "at the bound".
 AT_BOUND_TOLERANCE = 1e-6
+# "On the legs": farther than this from the leg's start and end (twice the paper's rho_s).
+LEG_END_MARGIN_M = 6.0
 
 
 def cross_track_errors(positions, leg_start, leg_end):
@@ -20,6 +22,17 @@ def cross_track_errors(positions, leg_start, leg_end):
     offset = positions - leg_start
     along = np.sum(offset * unit, axis=1, keepdims=True)
     return np.linalg.norm(offset - along * unit, axis=1)
+
+
+def on_the_legs(positions, leg_start, leg_end, margin):
+    """Samples at least `margin` from both ends of their leg: cruising, not turning or starting."""
+    return ((np.linalg.norm(positions - leg_start, axis=1) >= margin)
+            & (np.linalg.norm(positions - leg_end, axis=1) >= margin))
+
+
+def _rms_norm(tau):
+    """RMS over samples of |tau| (all six axes), or None without samples."""
+    return float(np.sqrt(np.mean(np.sum(tau ** 2, axis=1)))) if len(tau) else None
 
 
 def _percentiles_ms(seconds):
@@ -41,6 +54,7 @@ def compute_metrics(*, time, eta, nu, tau, leg_start, leg_end, waypoints, reache
     tau = np.asarray(tau).reshape(-1, 6)
     at_bound = np.any(np.abs(tau) >= np.asarray(input_bound) * (1.0 - AT_BOUND_TOLERANCE), axis=1)
     controlled_nu = nu[:len(tau)]
+    cruising = on_the_legs(positions, leg_start, leg_end, LEG_END_MARGIN_M)
     last = len(waypoints) - 1
     return {
         "waypoints_reached": len(reach_times),
@@ -59,6 +73,11 @@ def compute_metrics(*, time, eta, nu, tau, leg_start, leg_end, waypoints, reache
         "solver_status_counts": dict(Counter(status)),
         "energy_wh": float(np.sum(np.abs(controlled_nu * tau)) * sample_time / 3600.0),
         "control_effort": float(np.sum(np.abs(np.diff(tau, axis=0)))) if len(tau) > 1 else 0.0,
+        "surge_mean_on_legs_mps": float(np.mean(nu[cruising, 0])) if np.any(cruising) else None,
+        "surge_std_on_legs_mps": float(np.std(nu[cruising, 0])) if np.any(cruising) else None,
+        # The paper: inputs "minimal except during orientation changes", made measurable.
+        "tau_rms_on_legs": _rms_norm(tau[cruising[:len(tau)]]),
+        "tau_rms_at_turns": _rms_norm(tau[~cruising[:len(tau)]]),
         "mission_complete": bool(complete),
         "simulated_time_s": float(time[-1]),
     }
