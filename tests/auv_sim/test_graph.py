@@ -181,9 +181,26 @@ def test_separate_processes_complete_the_paper_mission(tmp_path, domain_id):
     out = tmp_path / "metrics.json"
     env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM")
     done = subprocess.run([os.path.join(os.path.dirname(sys.executable), "auv-sil"), "run", "--processes",
-                           "--domain-id", str(domain_id), "--json", str(out)],
+                           "--domain-id", str(domain_id), "--json", str(out), "--bag", str(tmp_path / "bag")],
                           capture_output=True, text=True, env=env, timeout=600)
     assert done.returncode == 0, done.stdout + done.stderr
     metrics = json.loads(out.read_text())
     assert metrics["waypoints_reached"] == metrics["waypoints_total"] == 4
     assert max(metrics["tau_max_abs"]) <= 2000.0
+    # Recorded from the separate processes too, and reported from the bag alike.
+    assert json.loads((tmp_path / "bag" / "metrics.json").read_text()) == metrics
+
+
+def test_free_running_graph_flies_the_mission(short_mission, domain_id):
+    # The plant on a wall timer (10x real time), the MPC on the newest reference of an age it accepts.
+    scenario = short_scenario(short_mission, sil={"lockstep": False, "real_time_factor": 10.0,
+                                                  "max_reference_age_s": 0.25})
+    with Graph(scenario, domain_id=domain_id) as graph:
+        monitor = graph.monitor
+        assert graph.spin_until(lambda: monitor.complete_stamp() is not None, 120.0)
+        stop = monitor.complete_stamp()
+        graph.spin_until(lambda: monitor.has_everything_up_to(stop), 5.0)
+        log = monitor.run_log(stop, scenario.sample_time, scenario.input_bound, 1.0)
+    assert log.complete and len(log.reached) == 2
+    solved = sum(1 for stamp in monitor.applied if stamp in monitor.solver)
+    assert solved >= 0.9 * len(log.tau)          # nearly every sample ran on an MPC answer

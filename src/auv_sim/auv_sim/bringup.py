@@ -28,7 +28,7 @@ from rclpy.parameter import Parameter
 from auv_guidance.guidance_node import GuidanceNode
 from auv_mpc.mpc_node import MpcNode
 from auv_msgs_py.conversions import sample_ns
-from auv_msgs_py.ros_params import default_parameters, flatten
+from auv_msgs_py.ros_params import default_parameters, flatten, nest
 from auv_msgs_py.topics import MISSION_STATUS, ODOM
 from auv_sim.bag import BagWriter
 from auv_sim.monitor import Monitor
@@ -61,14 +61,7 @@ def ros_parameters(scenario: Scenario):
 
 def write_parameter_file(parameters, path):
     """Parameters as a ROS 2 parameter file for `--params-file` (every node reads it)."""
-    nested = {}
-    for name, value in parameters.items():
-        node = nested
-        *parents, leaf = name.split(".")
-        for parent in parents:
-            node = node.setdefault(parent, {})
-        node[leaf] = value
-    Path(path).write_text(yaml.safe_dump({"/**": {"ros__parameters": nested}}, sort_keys=False))
+    Path(path).write_text(yaml.safe_dump({"/**": {"ros__parameters": nest(parameters)}}, sort_keys=False))
 
 
 def open_run_bag(directory, scenario: Scenario):

@@ -46,6 +46,8 @@ class RunAssembler:
     skipped here as the nodes skip them.
     """
 
+    topics = (ODOM, WRENCH_APPLIED, DISTURBANCE, REFERENCE, DIAGNOSTICS, MISSION_STATUS)
+
     def __init__(self):
         self.states, self.applied, self.disturbance, self.references, self.solver = {}, {}, {}, {}, {}
         self.progress = []              # MissionProgress, in stamp order
@@ -58,8 +60,6 @@ class RunAssembler:
             DIAGNOSTICS: self._on_diagnostics,
             MISSION_STATUS: self._on_progress,
         }
-
-    topics = (ODOM, WRENCH_APPLIED, DISTURBANCE, REFERENCE, DIAGNOSTICS, MISSION_STATUS)
 
     def add(self, topic, msg):
         """Take one message of one of `topics`."""
@@ -111,7 +111,9 @@ class RunAssembler:
         log = RunLog(waypoints_ned=np.array([enu_to_ned(p) for p in self.progress[-1].waypoints_enu]),
                      input_bound=np.asarray(input_bound), sample_time=sample_time, wall_time=wall_time)
         for stamp in sorted(s for s in self.states if s <= stop):
-            progress = [p for p in self.progress if p.stamp <= stamp][-1]
+            # Before guidance's first answer (a free-running plant starts at once) the mission's
+            # first state applies.
+            progress = ([p for p in self.progress if p.stamp <= stamp] or self.progress[:1])[-1]
             eta, nu = self.states[stamp]
             log.time.append(stamp * 1e-9)
             log.eta.append(eta)
