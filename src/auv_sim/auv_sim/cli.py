@@ -142,9 +142,10 @@ def _scenario(args):
     return scenario
 
 
-def _report(args, scenario, log, failure=None):
+def _print_outcome(args, scenario, log):
+    """Print the metrics (and write them with --json); the exit status of the run."""
     metrics = metrics_from_log(log)
-    reason = failure or failure_reason(log, scenario.mission)
+    reason = failure_reason(log, scenario.mission)
     if reason:
         metrics["failure"] = reason
     if args.json:
@@ -156,7 +157,7 @@ def _report(args, scenario, log, failure=None):
 
 def _simulate(args):
     scenario = _scenario(args)
-    return _report(args, scenario, simulate(scenario))
+    return _print_outcome(args, scenario, simulate(scenario))
 
 
 def bag_directory(name):
@@ -185,7 +186,7 @@ def _run(args):
         if bag is not None:
             finish_run_bag(bag, failure=str(exc))
         return EXIT_INCOMPLETE
-    status = _report(args, scenario, log)
+    status = _print_outcome(args, scenario, log)
     if bag is not None:
         finish_run_bag(bag, log=log, failure=failure_reason(log, scenario.mission))
         make_report(bag.directory)
