@@ -13,7 +13,6 @@ Times are wall-clock on this machine: compare ratios measured in one run.
 import json
 import os
 import platform
-import resource
 import subprocess
 import sys
 import time

@@ -17,6 +17,7 @@ Exit status: 0 mission complete (or done), 1 mission not complete, 2 bad input.
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -243,6 +244,8 @@ def _echo(args):
 
 
 def main(argv=None):
+    # A SIL tool keeps DDS on this machine unless told otherwise (set the variable to override).
+    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "SHM")
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
