@@ -263,3 +263,25 @@ def test_echo_prints_a_topic_as_yaml(short_mission, domain_id):
     output, errors = echo.communicate(timeout=30)
     assert echo.returncode == 0, errors
     assert "name: /guidance" in output and "key: active" in output and output.rstrip().endswith("---")
+
+
+@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM])
+def test_recorder_stopped_by_a_signal_finalizes_the_bag(tmp_path, domain_id, short_mission, stop_signal):
+    directory = tmp_path / "stopped"
+    env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM")
+    recorder = subprocess.Popen([os.path.join(os.path.dirname(sys.executable), "auv-sil"), "record",
+                                 "--bag", str(directory), "--domain-id", str(domain_id)],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        with Graph(short_run(short_mission, t_max_s=120.0), domain_id=domain_id) as graph:
+            graph.spin_until(lambda: graph.monitor.complete_stamp() is not None, 120.0)
+            recorder.send_signal(stop_signal)
+            output, _ = recorder.communicate(timeout=30)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+    assert recorder.returncode == 0, output
+    messages, complete = read_messages(bag_file(directory))
+    assert complete and len(messages) > 100
+    with AnyReader([directory]) as reader:
+        assert sum(c.msgcount for c in reader.connections) == len(messages)

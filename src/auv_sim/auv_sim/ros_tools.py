@@ -8,10 +8,10 @@ import time
 
 import rclpy
 import yaml
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from auv_msgs_py.topics import LATCHED_QOS, STREAM_QOS, message_class
 from auv_sim.recorder import Recorder
@@ -19,20 +19,36 @@ from auv_sim.recorder import Recorder
 DISCOVERY_TIMEOUT_S = 10.0
 
 
-def _stop_on_sigterm():
-    """SIGTERM ends a tool like Ctrl-C does: cleanly, the bag finalized."""
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+class _Stop:
+    """Ctrl-C and SIGTERM as a flag the spin loop reads, so a tool always ends in order
+    (the bag finalized, the node destroyed) instead of wherever the signal landed."""
+
+    def __init__(self):
+        self.requested = False
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._request)
+
+    def _request(self, *_):
+        self.requested = True
+
+
+def _spin(node, stop, done=lambda: False, timeout=None):
+    """Spin until stopped, done() or `timeout` seconds; True if done() became true."""
+    deadline = None if timeout is None else time.monotonic() + timeout
+    while not stop.requested and not done():
+        if deadline is not None and time.monotonic() > deadline:
+            return False
+        rclpy.spin_once(node, timeout_sec=0.1)
+    return done()
 
 
 def record(bag, topics, domain_id=None):
     """Record until Ctrl-C (or SIGTERM); returns the exit status."""
-    rclpy.init(domain_id=domain_id)
-    _stop_on_sigterm()
+    stop = _Stop()
+    rclpy.init(domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     node = Recorder(bag, topics, parameter_overrides=[Parameter("use_sim_time", value=True)])
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        _spin(node, stop)
     finally:
         node.close()
         failure = node.failure
@@ -56,37 +72,28 @@ def as_plain_data(msg):
 
 def echo(topic, domain_id=None, count=None):
     """Print each message on `topic` as YAML, `---` between them, until Ctrl-C or `count`."""
-    rclpy.init(domain_id=domain_id)
-    _stop_on_sigterm()
+    stop = _Stop()
+    rclpy.init(domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     node = Node("auv_sil_echo")
-    printed = 0
+    printed = []
     try:
-        deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
-        types = {}
-        while topic not in types:
-            if time.monotonic() > deadline:
-                print(f"auv-sil: error: no publisher on {topic} within {DISCOVERY_TIMEOUT_S:.0f} s",
-                      file=sys.stderr)
-                return 2
-            rclpy.spin_once(node, timeout_sec=0.1)
-            types = dict(node.get_topic_names_and_types())
+        if not _spin(node, stop, lambda: topic in dict(node.get_topic_names_and_types()), DISCOVERY_TIMEOUT_S):
+            if stop.requested:
+                return 0
+            print(f"auv-sil: error: no publisher on {topic} within {DISCOVERY_TIMEOUT_S:.0f} s", file=sys.stderr)
+            return 2
+        type_text = dict(node.get_topic_names_and_types())[topic][0]
         publishers = node.get_publishers_info_by_topic(topic)
         latched = bool(publishers) and all(
             info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for info in publishers)
 
         def show(msg):
-            nonlocal printed
             print(yaml.safe_dump(as_plain_data(msg), sort_keys=False, default_flow_style=False) + "---",
                   flush=True)
-            printed += 1
-            if count and printed >= count:
-                rclpy.try_shutdown()
+            printed.append(True)
 
-        node.create_subscription(message_class(types[topic][0]), topic, show,
-                                 LATCHED_QOS if latched else STREAM_QOS)
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        node.create_subscription(message_class(type_text), topic, show, LATCHED_QOS if latched else STREAM_QOS)
+        _spin(node, stop, lambda: count is not None and len(printed) >= count)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
