@@ -272,6 +272,9 @@ def test_recorder_stopped_by_a_signal_finalizes_the_bag(tmp_path, domain_id, sho
     recorder = subprocess.Popen([os.path.join(os.path.dirname(sys.executable), "auv-sil"), "record",
                                  "--bag", str(directory), "--domain-id", str(domain_id)],
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    line = recorder.stdout.readline()
+    while line and "recording" not in line:             # wait until it listens (and handles signals)
+        line = recorder.stdout.readline()
     try:
         with Graph(short_run(short_mission, t_max_s=120.0), domain_id=domain_id) as graph:
             graph.spin_until(lambda: graph.monitor.complete_stamp() is not None, 120.0)

@@ -1,13 +1,14 @@
 """What the three node shells share: diagnostics, dropping bad messages, a main()."""
 
 import math
+import signal
 import sys
 import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 
 from auv_msgs_py.conversions import status, time_msg
 from auv_msgs_py.params import ConfigError
@@ -53,22 +54,44 @@ def print_parameters(title, sections):
             print(f"  {name} = {value!r}\n      {describe(name)[0]}")
 
 
+class StopRequest:
+    """Ctrl-C and SIGTERM as a flag that the spin loop reads, so an executable always ends in
+    order (bags finalized, nodes destroyed, one shutdown) wherever the signal lands."""
+
+    def __init__(self):
+        self.requested = False
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._request)
+
+    def _request(self, *_):
+        self.requested = True
+
+
+def spin_until(node, stop, done=lambda: False, timeout=None):
+    """Spin `node` until a stop request, done() or `timeout` seconds; True if done() came true."""
+    deadline = None if timeout is None else time.monotonic() + timeout
+    while not stop.requested and not done():
+        if deadline is not None and time.monotonic() > deadline:
+            return False
+        rclpy.spin_once(node, timeout_sec=0.1)
+    return done()
+
+
 def run_node(node_class, title, sections, argv=None):
     """Entry point of a node executable: --help, clear config errors, clean shutdown."""
     argv = sys.argv if argv is None else argv
     if any(arg in ("-h", "--help") for arg in rclpy.utilities.remove_ros_args(argv)[1:]):
         print_parameters(title, sections)
         return 0
-    rclpy.init(args=argv)
+    stop = StopRequest()
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = node_class()
-        rclpy.spin(node)
+        spin_until(node, stop)
     except (ConfigError, ParameterException) as exc:
         print(f"{title.split(':')[0]}: error: {exc}", file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass                            # Ctrl-C, at start-up or while spinning: a clean stop
     finally:
         if node is not None:
             node.destroy_node()

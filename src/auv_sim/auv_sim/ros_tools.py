@@ -2,9 +2,7 @@
 for the user whose ROS 2 comes from PyPI (no ros2 CLI, no rosbag2)."""
 
 import array
-import signal
 import sys
-import time
 
 import rclpy
 import yaml
@@ -13,42 +11,20 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from auv_msgs_py.node_support import StopRequest, spin_until
 from auv_msgs_py.topics import LATCHED_QOS, STREAM_QOS, message_class
 from auv_sim.recorder import Recorder
 
 DISCOVERY_TIMEOUT_S = 10.0
 
 
-class _Stop:
-    """Ctrl-C and SIGTERM as a flag the spin loop reads, so a tool always ends in order
-    (the bag finalized, the node destroyed) instead of wherever the signal landed."""
-
-    def __init__(self):
-        self.requested = False
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self._request)
-
-    def _request(self, *_):
-        self.requested = True
-
-
-def _spin(node, stop, done=lambda: False, timeout=None):
-    """Spin until stopped, done() or `timeout` seconds; True if done() became true."""
-    deadline = None if timeout is None else time.monotonic() + timeout
-    while not stop.requested and not done():
-        if deadline is not None and time.monotonic() > deadline:
-            return False
-        rclpy.spin_once(node, timeout_sec=0.1)
-    return done()
-
-
 def record(bag, topics, domain_id=None):
     """Record until Ctrl-C (or SIGTERM); returns the exit status."""
-    stop = _Stop()
+    stop = StopRequest()
     rclpy.init(domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     node = Recorder(bag, topics, parameter_overrides=[Parameter("use_sim_time", value=True)])
     try:
-        _spin(node, stop)
+        spin_until(node, stop)
     finally:
         node.close()
         failure = node.failure
@@ -72,12 +48,12 @@ def as_plain_data(msg):
 
 def echo(topic, domain_id=None, count=None):
     """Print each message on `topic` as YAML, `---` between them, until Ctrl-C or `count`."""
-    stop = _Stop()
+    stop = StopRequest()
     rclpy.init(domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     node = Node("auv_sil_echo")
     printed = []
     try:
-        if not _spin(node, stop, lambda: topic in dict(node.get_topic_names_and_types()), DISCOVERY_TIMEOUT_S):
+        if not spin_until(node, stop, lambda: topic in dict(node.get_topic_names_and_types()), DISCOVERY_TIMEOUT_S):
             if stop.requested:
                 return 0
             print(f"auv-sil: error: no publisher on {topic} within {DISCOVERY_TIMEOUT_S:.0f} s", file=sys.stderr)
@@ -93,7 +69,7 @@ def echo(topic, domain_id=None, count=None):
             printed.append(True)
 
         node.create_subscription(message_class(type_text), topic, show, LATCHED_QOS if latched else STREAM_QOS)
-        _spin(node, stop, lambda: count is not None and len(printed) >= count)
+        spin_until(node, stop, lambda: count is not None and len(printed) >= count)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
