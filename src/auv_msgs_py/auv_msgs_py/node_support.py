@@ -8,6 +8,7 @@ import time
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.exceptions import ParameterException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from auv_msgs_py.conversions import status, time_msg
@@ -70,11 +71,17 @@ class StopRequest:
 def spin_until(node, stop, done=lambda: False, timeout=None):
     """Spin `node` until a stop request, done() or `timeout` seconds; True if done() came true."""
     deadline = None if timeout is None else time.monotonic() + timeout
-    while not stop.requested and not done():
-        if deadline is not None and time.monotonic() > deadline:
-            return False
-        rclpy.spin_once(node, timeout_sec=0.1)
-    return done()
+    executor = SingleThreadedExecutor()      # one executor for the whole loop: no per-call set-up
+    executor.add_node(node)
+    try:
+        while not stop.requested and not done():
+            if deadline is not None and time.monotonic() > deadline:
+                return False
+            executor.spin_once(timeout_sec=0.5)
+        return done()
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
 
 
 def run_node(node_class, title, sections, argv=None):
