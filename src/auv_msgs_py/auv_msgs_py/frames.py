@@ -129,8 +129,8 @@ def euler_from_quaternion(quat):
 
 
 def ned_to_enu(vector):
-    """A world-frame vector (position, velocity) from NED to ENU; also ENU to NED."""
-    return NED_TO_ENU @ np.asarray(vector, dtype=float)
+    """World-frame vectors (position, velocity; one or an (n, 3) array) from NED to ENU; also back."""
+    return np.asarray(vector, dtype=float) @ NED_TO_ENU.T
 
 
 enu_to_ned = ned_to_enu

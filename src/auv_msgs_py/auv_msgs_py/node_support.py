@@ -3,6 +3,7 @@
 import math
 import signal
 import sys
+import threading
 import time
 
 import rclpy
@@ -59,13 +60,23 @@ class StopRequest:
     """Ctrl-C and SIGTERM as a flag that the spin loop reads, so an executable always ends in
     order (bags finalized, nodes destroyed, one shutdown) wherever the signal lands."""
 
-    def __init__(self):
+    def __init__(self, signals=(signal.SIGINT, signal.SIGTERM)):
         self.requested = False
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self._request)
+        # Only the main thread may handle signals; elsewhere (a test's worker) nothing is installed.
+        in_main = threading.current_thread() is threading.main_thread()
+        self._previous = {sig: signal.signal(sig, self._request) for sig in signals} if in_main else {}
 
     def _request(self, *_):
         self.requested = True
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        """Give the signals back to whoever handled them before."""
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        return False
 
 
 def spin_until(node, stop, done=lambda: False, timeout=None):

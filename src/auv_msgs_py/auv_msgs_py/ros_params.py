@@ -115,9 +115,9 @@ def descriptor(name, value):
     return desc
 
 
-def declare_sections(node, sections, defaults=None):
+def declare_sections(node, sections):
     """Declare every parameter under `sections` (top-level names) and return them nested."""
-    defaults = flatten(defaults or default_parameters())
+    defaults = flatten(default_parameters())
     names = [name for name in defaults if name.split(".")[0] in sections]
     for name in names:
         node.declare_parameter(name, defaults[name], descriptor(name, defaults[name]))

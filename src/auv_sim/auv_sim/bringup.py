@@ -14,20 +14,21 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import rclpy
-from rclpy.signals import SignalHandlerOptions
 import yaml
 from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 
 from auv_guidance.guidance_node import GuidanceNode
 from auv_mpc.mpc_node import MpcNode
 from auv_msgs_py.conversions import sample_ns
+from auv_msgs_py.frames import ned_to_enu
+from auv_msgs_py.node_support import StopRequest
 from auv_msgs_py.ros_params import default_parameters, flatten, nest
 from auv_msgs_py.topics import MISSION_STATUS, ODOM
 from auv_sim.bag import BagWriter
@@ -102,7 +103,8 @@ class Progress:
         position = monitor.states[monitor.latest_stamp][0][:3]
         remaining = mission.waypoints_enu[min(mission.active, len(mission.waypoints_enu) - 1):]
         to_go = 0.0 if mission.complete else (
-            np.linalg.norm(remaining[0] - _enu(position)) + np.sum(np.linalg.norm(np.diff(remaining, axis=0), axis=1)))
+            np.linalg.norm(remaining[0] - ned_to_enu(position))
+            + np.sum(np.linalg.norm(np.diff(remaining, axis=0), axis=1)))
         target = "complete" if mission.complete else (
             f"waypoint {mission.names[mission.active]} ({mission.active + 1}/{len(mission.names)})")
         line = (f"t = {sim_time:7.1f} s | {target:22s} | to go {to_go:6.1f} m | "
@@ -113,10 +115,6 @@ class Progress:
     def close(self):
         if self._tty:
             self._stream.write("\n")
-
-
-def _enu(position_ned):
-    return np.array([position_ned[1], position_ned[0], -position_ned[2]])
 
 
 def _spawn_nodes(parameters, domain_id, workdir):
@@ -165,7 +163,7 @@ class Graph:
         self.parameters = {**ros_parameters(scenario), "sil.min_subscribers": 4 if bag else 3}
         self.recorder = None
         self.context = rclpy.Context()
-        # Ctrl-C stays a KeyboardInterrupt for the caller: the run then ends, recorded.
+        # rclpy's signal handlers stay off: _run_to_the_end turns Ctrl-C into an orderly stop.
         rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
         # rclpy's C++ events executor: twice the speed of SingleThreadedExecutor here, same trajectory.
         self.executor = EventsExecutor(context=self.context)
@@ -274,22 +272,14 @@ def _run_to_the_end(graph, progress):
             stop = end
         return stop is not None
 
-    interrupted = []
-
-    def on_interrupt(*_):
-        interrupted.append(True)     # only a flag: the loop below ends the run in order
-    previous = signal.signal(signal.SIGINT, on_interrupt) if threading.current_thread() is threading.main_thread() \
-        else None
-    try:
-        while not finished() and not interrupted:
+    with StopRequest(signals=(signal.SIGINT,)) as interrupt:
+        while not finished() and not interrupt.requested:
             last = monitor.latest_stamp
-            if not graph.spin_until(lambda: finished() or interrupted or monitor.latest_stamp != last,
+            if not graph.spin_until(lambda: finished() or interrupt.requested or monitor.latest_stamp != last,
                                     STALL_TIMEOUT_S, progress):
                 raise GraphFailure(f"no new sample for {STALL_TIMEOUT_S} s (last at {(last or 0) * 1e-9:.1f} s "
                                    "sim time)")
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
+    interrupted = interrupt.requested
     if interrupted and stop is None:
         if monitor.latest_stamp is None or not monitor.progress:
             raise GraphFailure("interrupted (Ctrl-C) before the first sample")

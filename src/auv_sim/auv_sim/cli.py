@@ -136,8 +136,9 @@ def _check_writable(path, option):
 
 
 def _scenario(args):
-    base = load_scenario(args.preset)
-    scenario = load_scenario(args.preset, scenario_overrides(args, base.vehicle.length))
+    # The vehicle length only matters to read --rho-c given in lengths ('L/4').
+    length = load_scenario(args.preset).vehicle.length if args.rho_c is not None else None
+    scenario = load_scenario(args.preset, scenario_overrides(args, length))
     if args.json:
         _check_writable(args.json, "--json")
     return scenario

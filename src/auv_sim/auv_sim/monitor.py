@@ -108,7 +108,7 @@ class RunAssembler:
 
     def run_log(self, stop, sample_time, input_bound, wall_time):
         """The run up to the sample `stop` as a RunLog (states to stop, inputs before it)."""
-        log = RunLog(waypoints_ned=np.array([enu_to_ned(p) for p in self.progress[-1].waypoints_enu]),
+        log = RunLog(waypoints_ned=enu_to_ned(self.progress[-1].waypoints_enu),
                      input_bound=np.asarray(input_bound), sample_time=sample_time, wall_time=wall_time)
         for stamp in sorted(s for s in self.states if s <= stop):
             # Before guidance's first answer (a free-running plant starts at once) the mission's

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 from rclpy.serialization import deserialize_message
 
+from auv_msgs_py.frames import ned_to_enu
 from auv_msgs_py.topics import message_class
 from auv_sim.bag import BagError, bag_file, read_messages, read_metadata
 from auv_sim.metrics import cross_track_errors, metrics_from_log
@@ -59,18 +60,13 @@ def make_report(directory):
     return metrics
 
 
-def _enu(points_ned):
-    points = np.asarray(points_ned).reshape(-1, 3)
-    return np.column_stack([points[:, 1], points[:, 0], -points[:, 2]])
-
-
 def _figures(log, rho_s, directory):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     series = log.arrays()
-    t, path, waypoints = series["time"], _enu(series["eta"][:, :3]), _enu(log.waypoints_ned)
+    t, path, waypoints = series["time"], ned_to_enu(series["eta"][:, :3]), ned_to_enu(log.waypoints_ned)
     t_in = t[:len(series["tau"])]
     figures = {}
 
