@@ -29,15 +29,14 @@ from auv_msgs_py.ros.conversions import (
     mission_status_msg,
     path_msg,
     points_from_path,
-    reference_msg,
     stamp_ns,
-    state_from_odometry,
 )
 from auv_msgs_py.ros.markers import mission_markers
 from auv_msgs_py.ros.node_support import OK, Diagnostics, StampGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
 from auv_msgs_py.ros.qos import INPUT_QOS, LATCHED_QOS, STREAM_QOS
 from auv_msgs_py.ros.topics import MARKERS, MISSION_STATUS, ODOM, REFERENCE, WAYPOINTS
+from auv_msgs_py.ros.wire import read_odometry, reference_data
 
 SECTIONS = ("guidance",)
 START_PARAMETER = "plant.initial_position_m"
@@ -71,9 +70,10 @@ class GuidanceNode(Node):
             self._start_enu = ned_to_enu(progress.first_pose_ned[:3])
             self._reached_at = list(progress.reached_at_ns)
         self._diagnostics = Diagnostics(self)
-        self.create_subscription(Odometry, ODOM, self._on_odometry, INPUT_QOS)
+        # Raw: odometry comes as its CDR bytes and the reference goes as bytes (auv_msgs_py.ros.wire).
+        self.create_subscription(Odometry, ODOM, self._on_odometry, INPUT_QOS, raw=True)
         self.create_subscription(Path, WAYPOINTS, self._on_path, LATCHED_QOS)
-        self._last = None               # (stamp, reference message) of the newest odometry
+        self._last = None               # (stamp, serialized reference) of the newest odometry
         self._second = None
         self._stamps = StampGate(self, self._diagnostics, ODOM)
         self._replaced_at = None        # sim time (ns) of the last mission replacement
@@ -83,20 +83,20 @@ class GuidanceNode(Node):
         self.get_logger().info(f"mission {path.name if path else 'random'}: {len(self._mission.waypoints)} waypoints"
                                + resumed)
 
-    def _on_odometry(self, msg):
+    def _on_odometry(self, data):
         try:
-            eta, _ = state_from_odometry(msg)
+            stamp, eta, _ = read_odometry(data)
         except BadMessage as error:
             self._diagnostics.drop(ODOM, error, self.get_clock().now().nanoseconds)
             return
-        stamp = stamp_ns(msg.header.stamp)
         if not self._stamps.admit(stamp):
             return
         if self._last and self._last[0] == stamp:        # the plant re-sent this sample
             self._reference.publish(self._last[1])
             return
         reached_before, first = len(self._guidance.reached), self._last is None
-        reference = reference_msg(self._guidance.update(eta), stamp)
+        y_ref = self._guidance.update(eta)
+        reference = reference_data(y_ref, stamp)
         self._last = (stamp, reference)
         self._reference.publish(reference)
         if self._start_enu is None:
@@ -109,8 +109,7 @@ class GuidanceNode(Node):
             self._second = stamp // 1_000_000_000
             progress = self._mission_status(stamp)
             self._diagnostics.publish(stamp, OK, progress.message, {kv.key: kv.value for kv in progress.values})
-            position = reference.pose.position
-            self._publish_markers(stamp, (position.x, position.y, position.z))
+            self._publish_markers(stamp, tuple(ned_to_enu(y_ref[:3])))     # the LOS point, as the reference carries it
 
     def _publish_markers(self, stamp, los_point_enu=None):
         """The mission's picture on /auv/markers (auv_msgs_py.ros.markers): when it changes, and each second."""

@@ -17,11 +17,12 @@ from auv_mpc.core.controller import ControllerChoice
 from auv_mpc.core.minimax import MpcParameters
 from auv_msgs_py.core.params import Section, SilParameters, read_timing
 from auv_msgs_py.core.vehicle import Vehicle, VehicleParameters
-from auv_msgs_py.ros.conversions import BadMessage, reference_from_msg, stamp_ns, state_from_odometry, wrench_msg
+from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.node_support import ERROR, OK, WARN, Diagnostics, StampGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
 from auv_msgs_py.ros.qos import COMMAND_QOS, INPUT_QOS
 from auv_msgs_py.ros.topics import ODOM, REFERENCE, WRENCH_CMD
+from auv_msgs_py.ros.wire import read_odometry, read_reference, wrench_data
 
 SECTIONS = ("vehicle", "sample_time_s", "input_bound", "controller", "mpc", "sil")
 
@@ -40,36 +41,35 @@ class MpcNode(Node):
         self._mpc = choice.build(vehicle, params)
         self._wrench = self.create_publisher(WrenchStamped, WRENCH_CMD, COMMAND_QOS)
         self._diagnostics = Diagnostics(self)
-        self.create_subscription(Odometry, ODOM, self._on_odometry, INPUT_QOS)
-        self.create_subscription(PoseStamped, REFERENCE, self._on_reference, INPUT_QOS)
+        # Raw: odometry and reference come as CDR bytes, the wrench goes as bytes (auv_msgs_py.ros.wire).
+        self.create_subscription(Odometry, ODOM, self._on_odometry, INPUT_QOS, raw=True)
+        self.create_subscription(PoseStamped, REFERENCE, self._on_reference, INPUT_QOS, raw=True)
         self._state = None              # (stamp, eta, nu)
         self._reference = None          # (stamp, y_ref)
-        self._solved = None             # (stamp, wrench message) of the last solve
+        self._solved = None             # (stamp, serialized wrench) of the last solve
         self._refused = 0
         self._stamps = StampGate(self, self._diagnostics, ODOM)
         self.get_logger().info(f"minimax MPC, N = {params.horizon}, Nu = {params.control_horizon}, "
                                f"d_bar = {params.d_bar.tolist()}" if choice.kind == "mpc" else
                                f"PID baseline, wn = {choice.pid.natural_frequency.tolist()} rad/s")
 
-    def _on_odometry(self, msg):
+    def _on_odometry(self, data):
         try:
-            eta, nu = state_from_odometry(msg)
+            stamp, eta, nu = read_odometry(data)
         except BadMessage as error:
             self._diagnostics.drop(ODOM, error)
             return
-        stamp = stamp_ns(msg.header.stamp)
         if not self._stamps.admit(stamp):
             return
         self._state = (stamp, eta, nu)
         self._act()
 
-    def _on_reference(self, msg):
+    def _on_reference(self, data):
         try:
-            y_ref = reference_from_msg(msg)
+            self._reference = read_reference(data)
         except BadMessage as error:
             self._diagnostics.drop(REFERENCE, error)
             return
-        self._reference = (stamp_ns(msg.header.stamp), y_ref)
         if self._sil.lockstep:
             self._act()
 
@@ -90,7 +90,7 @@ class MpcNode(Node):
                                       {"refused_references": self._refused})
             return
         result = self._mpc.solve(eta, nu, y_ref)
-        wrench = wrench_msg(result.tau, stamp)
+        wrench = wrench_data(result.tau, stamp)
         self._solved = (stamp, wrench)
         self._wrench.publish(wrench)
         level = ERROR if result.fallback else OK

@@ -31,16 +31,7 @@ from auv_msgs_py.core.bounds import state_out_of_bounds
 from auv_msgs_py.core.frames import as_measured
 from auv_msgs_py.core.params import Section, SilParameters, read_timing
 from auv_msgs_py.core.vehicle import Vehicle, VehicleParameters
-from auv_msgs_py.ros.conversions import (
-    BadMessage,
-    current_msg,
-    odometry_msg,
-    sample_ns,
-    stamp_ns,
-    time_msg,
-    wrench_from_msg,
-    wrench_msg,
-)
+from auv_msgs_py.ros.conversions import BadMessage, sample_ns
 from auv_msgs_py.ros.markers import PathTrail
 from auv_msgs_py.ros.node_support import OK, Diagnostics, run_node
 from auv_msgs_py.ros.parameters import declare_sections
@@ -55,6 +46,7 @@ from auv_msgs_py.ros.topics import (
     WRENCH_APPLIED,
     WRENCH_CMD,
 )
+from auv_msgs_py.ros.wire import clock_data, current_data, odometry_data, read_wrench, wrench_data
 from auv_sim.simulator.actuators import Actuators
 from auv_sim.simulator.current import OceanCurrent
 from auv_sim.simulator.plant import Plant, PlantDiverged, read_plant
@@ -103,7 +95,7 @@ class PlantNode(Node):
         self._diagnostics = Diagnostics(self)
         self._alive_writers = None      # alive writers on /auv/wrench_cmd, once DDS has said
         self._commands = self.create_subscription(
-            WrenchStamped, WRENCH_CMD, self._on_wrench, INPUT_QOS,
+            WrenchStamped, WRENCH_CMD, self._on_wrench, INPUT_QOS, raw=True,
             event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_liveliness))
 
         self._k = 0
@@ -130,16 +122,17 @@ class PlantNode(Node):
         return sample_ns(self._k, self._sample_time)
 
     def _publish_state(self):
-        self._clock.publish(ClockMsg(clock=time_msg(self.stamp)))
+        # Serialized here, not built as message objects (auv_msgs_py.ros.wire): the plant's share of the loop.
+        self._clock.publish(clock_data(self.stamp))
         if self._sensor is None:
-            self._odom.publish(odometry_msg(self._plant.eta, self._plant.nu, self.stamp))
+            self._odom.publish(odometry_data(self._plant.eta, self._plant.nu, self.stamp))
         else:
             if self._measured is None or self._measured[0] != self.stamp:      # once per sample, not per re-send
                 # What the plain loop measures: the true state after its trip through odometry's frames.
                 measured = self._sensor.measure(*as_measured(self._plant.eta, self._plant.nu))
-                self._measured = (self.stamp, odometry_msg(*measured, self.stamp, *self._variances))
+                self._measured = (self.stamp, odometry_data(*measured, self.stamp, *self._variances))
             self._odom.publish(self._measured[1])
-            self._truth.publish(odometry_msg(self._plant.eta, self._plant.nu, self.stamp))
+            self._truth.publish(odometry_data(self._plant.eta, self._plant.nu, self.stamp))
         if self._trail.add(self._k, self._plant.eta, self.stamp):
             self._path.publish(self._trail.msg)
         self._last_sent = time.monotonic()
@@ -153,16 +146,16 @@ class PlantNode(Node):
             return True
         return not any(info.node_name == MPC_NODE_NAME for info in self.get_publishers_info_by_topic(WRENCH_CMD))
 
-    def _on_wrench(self, msg):
+    def _on_wrench(self, data):
         try:
-            tau = wrench_from_msg(msg)
+            stamp, tau = read_wrench(data)
         except BadMessage as error:
             self._diagnostics.drop(WRENCH_CMD, error, self.stamp)
             return
         if not self._sil.lockstep:
             self._command = (tau, time.monotonic())
             return
-        if stamp_ns(msg.header.stamp) != self.stamp:
+        if stamp != self.stamp:
             self._stale += 1            # a re-sent or late command for another sample
             return
         if not self._loop_closed and self._odom.get_subscription_count() < self._sil.min_subscribers:
@@ -223,10 +216,10 @@ class PlantNode(Node):
             self._diagnostics.fault(stamp, "plant_diverged", self._halted, self._counters())
             self.get_logger().error(self._halted)
             return
-        self._applied.publish(wrench_msg(applied, stamp))
-        self._disturbance.publish(wrench_msg(disturbance, stamp))
+        self._applied.publish(wrench_data(applied, stamp))
+        self._disturbance.publish(wrench_data(disturbance, stamp))
         if current is not None:
-            self._current_out.publish(current_msg(current, stamp))
+            self._current_out.publish(current_data(current, stamp))
         self._k += 1
         self._sample_started = time.monotonic()
         self._publish_state()

@@ -14,7 +14,7 @@ from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 
 from auv_mpc.mpc_node import MpcNode
-from auv_msgs_py.ros.conversions import odometry_msg, path_msg, reference_msg, status_values, wrench_msg
+from auv_msgs_py.ros.conversions import odometry_msg, path_msg, reference_msg, wrench_msg
 from auv_msgs_py.ros.qos import LATCHED_QOS, STREAM_QOS
 from auv_msgs_py.ros.topics import DIAGNOSTICS, ODOM, REFERENCE, WAYPOINTS, WRENCH_CMD
 from auv_sim.graph.bringup import Graph, run_graph
@@ -82,7 +82,7 @@ class DiagnosticsListener(Node):
 
     def _on_array(self, msg):
         for entry in msg.status:
-            self.latest.setdefault(entry.name, {}).update(status_values(entry))
+            self.latest.setdefault(entry.name, {}).update({kv.key: kv.value for kv in entry.values})
 
 
 class BadPublisher(Node):

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.serialization import serialize_message
 
 from auv_msgs_py.ros.conversions import status, time_msg
 from auv_sim.cli import exit_status, main
@@ -67,7 +68,7 @@ def _drop_report(stamp, node, count):
     array.header.stamp = time_msg(stamp)
     array.status = [status(node, 1, "dropped", {"drop /auv/odom | pose.pose.position: not finite": count,
                                                  "dropped.first_stamp_ns": 100})]
-    return array
+    return serialize_message(array)         # the assembler takes messages as they travel
 
 
 def test_drop_counts_of_a_respawned_node_add_up_and_stop_at_the_runs_end():

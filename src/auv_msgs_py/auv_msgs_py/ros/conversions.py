@@ -81,23 +81,32 @@ def _finite(values, field, limit=None, unit=""):
     return np.array(values)
 
 
-def _frame(header, expected, field="header.frame_id"):
-    if header.frame_id != expected:
-        raise BadMessage(field, f"expected '{expected}', got '{header.frame_id}'", "unexpected frame")
+def _frame(frame_id, expected, field="header.frame_id"):
+    if frame_id != expected:
+        raise BadMessage(field, f"expected '{expected}', got '{frame_id}'", "unexpected frame")
 
 
 def _xyz(vec):
     return [vec.x, vec.y, vec.z]
 
 
+def _xyzw(quat):
+    return [quat.x, quat.y, quat.z, quat.w]
+
+
 def _set_xyz(vec, values):
     vec.x, vec.y, vec.z = (float(v) for v in values)
 
 
-def _quaternion(quat, field):
-    values = _finite([quat.x, quat.y, quat.z, quat.w], field)
-    if np.linalg.norm(values) < 1e-9:
+def _quaternion(values, field):
+    """A checked quaternion [x y z w] as an array."""
+    values = _finite(values, field)
+    with np.errstate(over="ignore"):
+        norm = np.linalg.norm(values)     # as frames.rotation_from_quaternion normalises it
+    if norm < 1e-9:
         raise BadMessage(field, "quaternion of zero norm", "zero-norm quaternion")
+    if not math.isfinite(norm):
+        raise BadMessage(field, f"quaternion of norm beyond float64 ({values.tolist()})", "not finite")
     return values
 
 
@@ -127,18 +136,23 @@ def odometry_msg(eta, nu, stamp, pose_variance=None, twist_variance=None):
     return msg
 
 
+def odometry_state(frame_id, child_frame_id, position, orientation, linear, angular):
+    """(eta NED, nu FRD) from an Odometry's fields (position ENU, orientation [x y z w], twist
+    FLU), checked: the one check of an Odometry, as an object or as bytes (auv_msgs_py.ros.wire)."""
+    _frame(frame_id, MAP_FRAME)
+    _frame(child_frame_id, BODY_FRAME, "child_frame_id")
+    position = _finite(position, "pose.pose.position", POSITION_LIMIT_M, "m")
+    quat = _quaternion(orientation, "pose.pose.orientation")
+    linear = _finite(linear, "twist.twist.linear", LINEAR_VELOCITY_LIMIT_MPS, "m/s")
+    angular = _finite(angular, "twist.twist.angular", ANGULAR_VELOCITY_LIMIT_RADPS, "rad/s")
+    return state_from_enu_flu(position, quat, linear, angular)
+
+
 def state_from_odometry(msg):
     """(eta NED, nu FRD) from a checked Odometry."""
-    _frame(msg.header, MAP_FRAME)
-    if msg.child_frame_id != BODY_FRAME:
-        raise BadMessage("child_frame_id", f"expected '{BODY_FRAME}', got '{msg.child_frame_id}'",
-                         "unexpected frame")
     pose, twist = msg.pose.pose, msg.twist.twist
-    position = _finite(_xyz(pose.position), "pose.pose.position", POSITION_LIMIT_M, "m")
-    quat = _quaternion(pose.orientation, "pose.pose.orientation")
-    linear = _finite(_xyz(twist.linear), "twist.twist.linear", LINEAR_VELOCITY_LIMIT_MPS, "m/s")
-    angular = _finite(_xyz(twist.angular), "twist.twist.angular", ANGULAR_VELOCITY_LIMIT_RADPS, "rad/s")
-    return state_from_enu_flu(position, quat, linear, angular)
+    return odometry_state(msg.header.frame_id, msg.child_frame_id, _xyz(pose.position), _xyzw(pose.orientation),
+                          _xyz(twist.linear), _xyz(twist.angular))
 
 
 def reference_msg(y_ref, stamp):
@@ -152,11 +166,16 @@ def reference_msg(y_ref, stamp):
     return msg
 
 
+def reference_state(frame_id, position, orientation):
+    """y_ref (NED, ZYX angles) from a PoseStamped's fields (position ENU, orientation [x y z w]), checked."""
+    _frame(frame_id, MAP_FRAME)
+    position = _finite(position, "pose.position", POSITION_LIMIT_M, "m")
+    return pose_enu_to_eta(position, _quaternion(orientation, "pose.orientation"))
+
+
 def reference_from_msg(msg):
     """y_ref (NED, ZYX angles) from a checked PoseStamped."""
-    _frame(msg.header, MAP_FRAME)
-    position = _finite(_xyz(msg.pose.position), "pose.position", POSITION_LIMIT_M, "m")
-    return pose_enu_to_eta(position, _quaternion(msg.pose.orientation, "pose.orientation"))
+    return reference_state(msg.header.frame_id, _xyz(msg.pose.position), _xyzw(msg.pose.orientation))
 
 
 def wrench_msg(tau, stamp):
@@ -179,12 +198,17 @@ def current_msg(velocity_ned, stamp):
     return msg
 
 
+def wrench_state(frame_id, force, torque):
+    """tau (FRD) from a WrenchStamped's fields (force and torque in base_link FLU), checked."""
+    _frame(frame_id, BODY_FRAME)
+    force = _finite(force, "wrench.force", FORCE_LIMIT_N, "N")
+    torque = _finite(torque, "wrench.torque", FORCE_LIMIT_N, "N m")
+    return body_6d_flu_to_frd(np.concatenate([force, torque]))
+
+
 def wrench_from_msg(msg):
     """tau (FRD) from a checked WrenchStamped in base_link."""
-    _frame(msg.header, BODY_FRAME)
-    force = _finite(_xyz(msg.wrench.force), "wrench.force", FORCE_LIMIT_N, "N")
-    torque = _finite(_xyz(msg.wrench.torque), "wrench.torque", FORCE_LIMIT_N, "N m")
-    return body_6d_flu_to_frd(np.concatenate([force, torque]))
+    return wrench_state(msg.header.frame_id, _xyz(msg.wrench.force), _xyz(msg.wrench.torque))
 
 
 def path_msg(points_enu, stamp):
@@ -203,7 +227,7 @@ def path_msg(points_enu, stamp):
 
 def points_from_path(msg):
     """The waypoints (ENU) of a checked Path; the mission's own validation comes after."""
-    _frame(msg.header, MAP_FRAME)
+    _frame(msg.header.frame_id, MAP_FRAME)
     if not msg.poses:
         raise BadMessage("poses", "empty path", "empty")
     if len(msg.poses) > MAX_MISSION_WAYPOINTS:
@@ -219,18 +243,18 @@ def points_from_path(msg):
     return points
 
 
+HARDWARE_ID = "auv"
+
+
+def value_text(value):
+    """A diagnostic value as text: floats at full precision (repr round-trips), the rest as str."""
+    return repr(float(value)) if isinstance(value, (float, np.floating)) else str(value)
+
+
 def status(node_name, level, message, values=None):
     """A DiagnosticStatus with key/value pairs (floats at full precision)."""
-    def text(value):
-        return repr(float(value)) if isinstance(value, (float, np.floating)) else str(value)
-    return DiagnosticStatus(level=level, name=node_name, message=message, hardware_id="auv",
-                            values=[KeyValue(key=k, value=text(v)) for k, v in (values or {}).items()])
-
-
-def status_values(diagnostic_status):
-    """The key/value pairs of a DiagnosticStatus as a dict of strings."""
-    return {kv.key: kv.value for kv in diagnostic_status.values}
-
+    return DiagnosticStatus(level=level, name=node_name, message=message, hardware_id=HARDWARE_ID,
+                            values=[KeyValue(key=k, value=value_text(v)) for k, v in (values or {}).items()])
 
 
 @dataclass(frozen=True)
@@ -266,9 +290,9 @@ def mission_status_msg(node_name, message, progress: MissionProgress):
     return status(node_name, DiagnosticStatus.OK, message, values)
 
 
-def mission_progress_from_msg(msg):
-    """MissionProgress from a /auv/mission_status message; BadMessage naming a missing or bad key."""
-    values = status_values(msg)
+def mission_progress_from_values(values):
+    """MissionProgress from the key/value pairs (a dict of strings) of a /auv/mission_status
+    message; BadMessage naming a missing or bad key."""
 
     def get(key, convert):
         if key not in values:

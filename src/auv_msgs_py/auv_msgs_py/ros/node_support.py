@@ -16,10 +16,11 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
 
 from auv_msgs_py.core.params import ConfigError
-from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, BadMessage, status, time_msg
+from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, HARDWARE_ID, BadMessage
 from auv_msgs_py.ros.parameters import default_parameters, describe, flatten
 from auv_msgs_py.ros.qos import STREAM_QOS
 from auv_msgs_py.ros.topics import DIAGNOSTICS
+from auv_msgs_py.ros.wire import diagnostic_array_data
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
@@ -36,6 +37,7 @@ class Diagnostics:
 
     def __init__(self, node):
         self._node = node
+        self._name = node.get_fully_qualified_name()
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
         self.dropped = {}               # topic -> count
         self.dropped_by_reason = {}     # (topic, reason) -> count
@@ -44,21 +46,20 @@ class Diagnostics:
         self._reported = -math.inf
 
     def publish(self, stamp, level, message, values=None):
-        array = DiagnosticArray()
-        array.header.stamp = time_msg(stamp)
+        """One DiagnosticStatus of this node at `stamp` (ns), written as bytes (auv_msgs_py.ros.wire:
+        the MPC reports every sample); returns the serialized DiagnosticArray published."""
         dropped = {f"dropped {topic}": count for topic, count in self.dropped.items()}
         dropped.update({f"{DROP_PREFIX}{topic} | {reason}": count
                         for (topic, reason), count in self.dropped_by_reason.items()})
         if self._first_drop is not None:
             dropped[FIRST_DROP_KEY] = self._first_drop
-        array.status = [status(self._node.get_fully_qualified_name(), level, message,
-                               {**(values or {}), **dropped})]
-        self._publisher.publish(array)
-        return array
+        data = diagnostic_array_data(stamp, [(level, self._name, message, HARDWARE_ID, {**(values or {}), **dropped})])
+        self._publisher.publish(data)
+        return data
 
     def fault(self, stamp, kind, message, values=None):
         """One fault event of `kind` (auv_sim.sil.metrics.FAULT_KINDS) at `stamp` (ns), as an ERROR;
-        returns the DiagnosticArray published."""
+        returns the serialized DiagnosticArray published."""
         return self.publish(stamp, ERROR, message, {"fault": kind, **(values or {})})
 
     def drop(self, topic, error, stamp=None):

@@ -195,7 +195,8 @@ print(json.dumps({"real_time_factor": log.time[-1] / log.wall_time, "complete": 
                   "sim_s_per_cpu_s": None if mode == "processes" else log.time[-1] / cpu,
                   "peak_rss_mib": rss / 1024}))
 """
-MISSION_MODES = (("plain", "osqp"), ("plain", "daqp"), ("graph", "osqp"), ("graph", "daqp"), ("processes", "osqp"))
+MISSION_MODES = (("plain", "osqp"), ("plain", "daqp"), ("graph", "osqp"), ("graph", "daqp"), ("processes", "osqp"),
+                 ("processes", "daqp"))
 
 
 def mission_speed(mode, solver, domain_id):

@@ -22,8 +22,8 @@ from rclpy.node import Node
 from auv_msgs_py.core.params import ConfigError
 from auv_msgs_py.ros.qos import RECORD_LATCHED_QOS, RECORD_QOS
 from auv_msgs_py.ros.topics import CLOCK, LATCHED_TOPICS, TOPIC_TYPES, type_name
+from auv_msgs_py.ros.wire import read_clock
 from auv_sim.recording.bag import message_definition
-from auv_sim.recording.bag_tools import clock_ns
 
 DEFAULT_HOST, DEFAULT_PORT = "127.0.0.1", 8765
 SUBSCRIPTION_CHECK_S = 0.2      # how often the bridge looks at which channels clients watch
@@ -104,5 +104,5 @@ class FoxgloveBridge(Node):
 
     def _forward(self, topic, data):
         if topic == CLOCK:          # logged at the time it carries, as the recorder logs it
-            self._sim_time = max(self._sim_time, clock_ns(data))
+            self._sim_time = max(self._sim_time, read_clock(data))
         self.server.log(topic, data, self._sim_time)

@@ -7,10 +7,11 @@ keeps it in the bag (and the report from the bag counts it alike).
 
 from rclpy.node import Node
 
-from auv_msgs_py.ros.conversions import stamp_ns
+from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.node_support import Diagnostics, StampGate
 from auv_msgs_py.ros.qos import RECORD_QOS
 from auv_msgs_py.ros.topics import DIAGNOSTICS, ODOM, TOPIC_TYPES
+from auv_msgs_py.ros.wire import read_header_stamp
 from auv_sim.sil.run_log import RunAssembler
 
 
@@ -23,18 +24,24 @@ class Monitor(RunAssembler, Node):
         self._diagnostics = Diagnostics(self)
         self._reported = 0
         self.heard = dict.fromkeys(self.topics, 0)     # messages received per topic (for the settle wait)
-        for topic in self.topics:         # the mission's progress included: every status, not the newest
-            self.create_subscription(TOPIC_TYPES[topic], topic, lambda msg, t=topic: self._hear(t, msg), RECORD_QOS)
+        # Raw: the assembler reads the CDR bytes (auv_msgs_py.ros.wire); the mission's progress included,
+        # every status, not the newest.
+        for topic in self.topics:
+            self.create_subscription(TOPIC_TYPES[topic], topic, lambda data, t=topic: self._hear(t, data), RECORD_QOS,
+                                     raw=True)
 
-    def _hear(self, topic, msg):
+    def _hear(self, topic, data):
         self.heard[topic] += 1
-        if topic == ODOM and self._from_the_future(msg):
+        if topic == ODOM and self._from_the_future(data):
             return                      # never taken as time: the run would "reach t_max" at once
-        self.add(topic, msg)
+        self.add(topic, data)
 
-    def _from_the_future(self, msg):
-        now = self.get_clock().now().nanoseconds
-        return stamp_ns(msg.header.stamp) > now + StampGate.FUTURE_TOLERANCE_NS
+    def _from_the_future(self, data):
+        try:
+            stamp = read_header_stamp(data)
+        except BadMessage:
+            return False                # unusable anyway: the assembler skips it
+        return stamp > self.get_clock().now().nanoseconds + StampGate.FUTURE_TOLERANCE_NS
 
     def fault(self, kind, message, values):
         """A fault the launcher saw, stamped with the newest sample (the sim time it happened at);

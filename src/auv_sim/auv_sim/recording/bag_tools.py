@@ -10,7 +10,6 @@ tools say so.
 """
 
 import math
-import struct
 import sys
 import time
 from collections import Counter
@@ -154,12 +153,6 @@ def check_rate(rate):
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise ConfigError(f"--rate: expected a positive number, got {rate!r}")
     return float(rate)
-
-
-def clock_ns(data):
-    """The time a serialized rosgraph_msgs/Clock carries (CDR: a 4-byte header, int32 sec, uint32 nanosec)."""
-    sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
-    return sec * 1_000_000_000 + nanosec
 
 
 def playlist(bag, topics=None, clock=False):

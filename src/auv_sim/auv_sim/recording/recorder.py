@@ -17,8 +17,8 @@ from rclpy.qos import DurabilityPolicy
 from auv_msgs_py.ros.node_support import Diagnostics
 from auv_msgs_py.ros.qos import INPUT_QOS, RECORD_LATCHED_QOS, RECORD_QOS
 from auv_msgs_py.ros.topics import CLOCK, LATCHED_TOPICS, TOPIC_TYPES, WAYPOINTS, message_class, type_name
+from auv_msgs_py.ros.wire import read_clock
 from auv_sim.recording.bag import BagWriter
-from auv_sim.recording.bag_tools import clock_ns
 
 DISCOVERY_PERIOD_S = 0.5
 
@@ -64,7 +64,7 @@ class Recorder(Node):
 
     def _write(self, topic, data):
         if topic == CLOCK:
-            self._clock_taken = max(self._clock_taken, clock_ns(data))
+            self._clock_taken = max(self._clock_taken, read_clock(data))
         now = self._clock_taken if CLOCK in self._subscribed else self.get_clock().now().nanoseconds
         self._last_log_time = max(self._last_log_time, now)
         for listener in self.listeners:

@@ -1,6 +1,6 @@
 """The report of a run, made from its bag alone: metrics.json, figures and report.md.
 
-The bag's messages are deserialized with the installed message types and fed to the
+The bag's messages are fed, as the CDR bytes they were recorded as, to the
 same RunAssembler the live graph uses, so the metrics equal the live run's. What the
 topics do not carry (sample time, input bound, sphere of acceptance, t_max, wall time)
 comes from the bag's metadata.yaml `custom_data`, which `auv-sil run` writes; for another
@@ -11,10 +11,9 @@ import json
 from pathlib import Path
 
 import numpy as np
-from rclpy.serialization import deserialize_message
 
 from auv_msgs_py.core.frames import ned_to_enu
-from auv_msgs_py.ros.topics import message_class
+from auv_msgs_py.ros.topics import TOPIC_TYPES, type_name
 from auv_sim.recording.bag import BagError, bag_file, read_messages, read_metadata
 from auv_sim.sil.metrics import cross_track_errors, metrics_from_log
 from auv_sim.sil.run_log import RunAssembler
@@ -28,11 +27,12 @@ def load_run(directory):
     metadata = read_metadata(directory)
     custom = metadata.get("custom_data") or {}
     messages, _ = read_messages(bag_file(directory))
-    run, classes = RunAssembler(), {}
+    run = RunAssembler()
+    expected = {topic: type_name(TOPIC_TYPES[topic]) for topic in RunAssembler.topics}
     for message in messages:
-        if message.topic in RunAssembler.topics:
-            cls = classes.setdefault(message.type_name, message_class(message.type_name))
-            run.add(message.topic, deserialize_message(message.data, cls))
+        # The CDR bytes as recorded, read as the live monitor reads them; a topic of another type is not ours.
+        if expected.get(message.topic) == message.type_name:
+            run.add(message.topic, message.data)
     if not run.states or not run.progress:
         raise BagError(f"{directory}: no odometry or mission status recorded: nothing to report")
     stamps = np.array(sorted(run.states))

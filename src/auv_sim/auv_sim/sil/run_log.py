@@ -5,7 +5,7 @@ the graph's topics: it keeps each sample by stamp, knows the mission's progress 
 /auv/mission_status, and is fed by the live monitor (auv_sim.graph.monitor) or by the
 report reading a bag (auv_sim.recording.report), so that a plain run, a live graph and a
 recording give their metrics through the same code. No Node lives here and nothing
-imports rclpy: messages in, numpy out.
+imports rclpy: serialized messages in (auv_msgs_py.ros.wire reads them), numpy out.
 """
 
 import math
@@ -15,18 +15,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 
 from auv_msgs_py.core.frames import enu_to_ned
-from auv_msgs_py.ros.conversions import (
-    DROP_PREFIX,
-    FIRST_DROP_KEY,
-    BadMessage,
-    mission_progress_from_msg,
-    reference_from_msg,
-    sample_ns,
-    stamp_ns,
-    state_from_odometry,
-    status_values,
-    wrench_from_msg,
-)
+from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, BadMessage, mission_progress_from_values, sample_ns
 from auv_msgs_py.ros.topics import (
     DIAGNOSTICS,
     DISTURBANCE,
@@ -35,6 +24,13 @@ from auv_msgs_py.ros.topics import (
     ODOM,
     REFERENCE,
     WRENCH_APPLIED,
+)
+from auv_msgs_py.ros.wire import (
+    read_diagnostic_array,
+    read_diagnostic_status,
+    read_odometry,
+    read_reference,
+    read_wrench,
 )
 from auv_sim.sil.metrics import FAULT_KINDS, Faults
 
@@ -92,43 +88,47 @@ class RunAssembler:
         self.fault_events = {}          # (kind, node, stamp, detail) -> values, in arrival order
         self.drop_reports = []          # (stamp, node, {(topic, reason): cumulative count}, first stamp)
         self._latest = None             # the newest odometry stamp, kept as it comes (asked for every spin)
-        self._take_state = self._keyed(self.states, state_from_odometry)
+        self._take_state = self._keyed(self.states, read_odometry)
         self._handlers = {
             ODOM: self._on_odometry,
-            GROUND_TRUTH: self._keyed(self.truth, state_from_odometry),
-            WRENCH_APPLIED: self._keyed(self.applied, wrench_from_msg),
-            DISTURBANCE: self._keyed(self.disturbance, wrench_from_msg),
-            REFERENCE: self._keyed(self.references, reference_from_msg),
+            GROUND_TRUTH: self._keyed(self.truth, read_odometry),
+            WRENCH_APPLIED: self._keyed(self.applied, read_wrench),
+            DISTURBANCE: self._keyed(self.disturbance, read_wrench),
+            REFERENCE: self._keyed(self.references, read_reference),
             DIAGNOSTICS: self._on_diagnostics,
             MISSION_STATUS: self._on_progress,
         }
 
-    def add(self, topic, msg):
-        """Take one message of one of `topics`."""
-        self._handlers[topic](msg)
+    def add(self, topic, data):
+        """Take one serialized message (its CDR bytes, as a raw subscription or a bag holds it) of one
+        of `topics`, read by auv_msgs_py.ros.wire: no message objects on the way."""
+        self._handlers[topic](data)
 
     @staticmethod
-    def _keyed(store, convert):
-        """A handler keeping each message's conversion by stamp (the first of a stamp); it
-        returns the stamp, None for a message that does not convert."""
-        def take(msg):
+    def _keyed(store, read):
+        """A handler keeping what read(data) gives after the stamp, by stamp (the first of a stamp);
+        it returns the stamp, None for a message that is unusable."""
+        def take(data):
             try:
-                stamp = stamp_ns(msg.header.stamp)
-                store.setdefault(stamp, convert(msg))
+                stamp, *value = read(data)
             except BadMessage:
                 return None
+            store.setdefault(stamp, value[0] if len(value) == 1 else tuple(value))
             return stamp
         return take
 
-    def _on_odometry(self, msg):
-        stamp = self._take_state(msg)
+    def _on_odometry(self, data):
+        stamp = self._take_state(data)
         if stamp is not None and (self._latest is None or stamp > self._latest):
             self._latest = stamp
 
-    def _on_diagnostics(self, msg):
-        stamp = stamp_ns(msg.header.stamp)
-        for entry in msg.status:
-            values = status_values(entry)
+    def _on_diagnostics(self, data):
+        try:
+            stamp, statuses = read_diagnostic_array(data)
+        except BadMessage:
+            return
+        for entry in statuses:
+            values = entry.values
             try:
                 if "solve_time_s" in values:
                     self.solver.setdefault(stamp, (float(values["solve_time_s"]), entry.message,
@@ -150,9 +150,9 @@ class RunAssembler:
             if entry.level == DiagnosticStatus.ERROR:
                 self.faults.append((stamp, entry.name, entry.message))
 
-    def _on_progress(self, msg):
+    def _on_progress(self, data):
         try:
-            progress = mission_progress_from_msg(msg)
+            progress = mission_progress_from_values(read_diagnostic_status(data).values)
         except BadMessage:
             return
         if not self.progress or progress.stamp >= self.progress[-1].stamp:

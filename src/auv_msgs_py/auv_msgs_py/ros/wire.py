@@ -1,0 +1,310 @@
+"""The lockstep loop's messages as CDR bytes, read and written without rclpy's message objects.
+
+Why: in a node process, the Python message objects cost more than the work they carry. An
+Odometry taken as an object is built field by field by rclpy's generated code, about 80 us of
+CPU per take beyond a raw one, and each message published costs its construction and its
+conversion back to C, 60-100 us. Every sample passes about a dozen of them through the
+three nodes, one after the other (the README's benchmarks). So the nodes subscribe raw
+(`create_subscription(..., raw=True)` hands over the serialized bytes) and publish bytes
+(`Publisher.publish(bytes)`), through this module. On the wire nothing changes: the same
+types, the same bytes rclpy would write (tests/auv_msgs_py/ros/test_wire.py checks every
+writer against rclpy's deserializer and every reader against its serializer), so any
+other node or tool sees ordinary nav_msgs/geometry_msgs messages.
+
+The format is the one the ROS 2 middlewares use for these types: plain CDR (OMG DDS-XTypes
+XCDR version 1). A 4-byte encapsulation header (0x00 0x01: little-endian, 0x00 0x00: big-
+endian), then the fields in declaration order, each primitive aligned to its own size counted
+from the end of that header; a string is a uint32 length (its NUL included), the bytes and the
+NUL; a sequence a uint32 count and its elements; a fixed array its elements alone. Readers
+take both byte orders; a message in another representation (XCDR2) is refused as a
+BadMessage naming the encapsulation, like any other message a node cannot use. Writers
+write little-endian, as rmw_fastrtps does on this machine's architecture.
+
+The values are checked by the same functions as a message object's (auv_msgs_py.ros.
+conversions), so a node drops the same messages for the same reasons, whichever way a
+message came, and a float64 travels exactly: the trajectories do not change.
+"""
+
+import struct
+from dataclasses import dataclass
+
+from auv_msgs_py.core.frames import (
+    BODY_FRAME,
+    MAP_FRAME,
+    body_6d_frd_to_flu,
+    eta_to_pose_enu,
+    ned_to_enu,
+    state_to_enu_flu,
+)
+from auv_msgs_py.ros.conversions import BadMessage, odometry_state, reference_state, value_text, wrench_state
+
+_ENCAPSULATION_LE = b"\x00\x01\x00\x00"
+_ORIGIN = 4                              # alignment counts from the end of the encapsulation header
+COVARIANCE_SIZE = 36                     # float64[36]: a 6x6 covariance, row-major
+_ZERO_COVARIANCE = (0.0,) * COVARIANCE_SIZE
+
+
+def _structs(order):
+    return {"time": struct.Struct(order + "iI"), "uint32": struct.Struct(order + "I"),
+            "pose": struct.Struct(order + "7d"), "vector6": struct.Struct(order + "6d")}
+
+
+_READ = {1: _structs("<"), 0: _structs(">")}     # by the byte-order flag of the encapsulation
+_WRITE = _READ[1]
+
+
+class _Reader:
+    """A cursor over one message's CDR bytes; struct.error or BadMessage on malformed data."""
+
+    __slots__ = ("_data", "_offset", "_structs")
+
+    def __init__(self, data):
+        if len(data) < 4 or data[0] != 0 or data[1] not in _READ:
+            raise BadMessage("encapsulation", f"not plain CDR (header {bytes(data[:4]).hex()})", "not plain CDR")
+        self._data, self._offset, self._structs = data, _ORIGIN, _READ[data[1]]
+
+    def _unpack(self, name, alignment):
+        self._offset += -(self._offset - _ORIGIN) % alignment
+        layout = self._structs[name]
+        values = layout.unpack_from(self._data, self._offset)
+        self._offset += layout.size
+        return values
+
+    def stamp_ns(self):
+        sec, nanosec = self._unpack("time", 4)
+        return sec * 1_000_000_000 + nanosec
+
+    def string(self, field):
+        (length,) = self._unpack("uint32", 4)
+        end = self._offset + length
+        if length == 0 or end > len(self._data) or self._data[end - 1] != 0:
+            raise BadMessage(field, "malformed string", "malformed")
+        # Up to the first NUL, as rclpy's C strings read it.
+        text = bytes(self._data[self._offset:end - 1]).split(b"\x00", 1)[0].decode("utf-8", "replace")
+        self._offset = end
+        return text
+
+    def doubles(self, name):
+        return self._unpack(name, 8)
+
+    def uint32(self):
+        return self._unpack("uint32", 4)[0]
+
+    def octet(self):
+        value = self._data[self._offset:self._offset + 1]
+        if not value:
+            raise struct.error("octet beyond the message's end")
+        self._offset += 1
+        return bytes(value)
+
+    def count(self, field, least_size):
+        """A sequence's length, refused when its elements (each at least `least_size` bytes) cannot fit."""
+        count = self.uint32()
+        if count * least_size > len(self._data) - self._offset:
+            raise BadMessage(field, f"{count} elements cannot fit in {len(self._data)} bytes", "malformed")
+        return count
+
+    def skip_covariance(self):
+        """Past a float64[36] (the nodes use no covariance); struct.error if the message ends before it does."""
+        self._offset += -(self._offset - _ORIGIN) % 8 + 8 * COVARIANCE_SIZE
+        if self._offset > len(self._data):
+            raise struct.error("covariance beyond the message's end")
+
+
+def _read(data, parse):
+    """parse(_Reader) over `data`; a truncated message is a BadMessage, not a struct.error."""
+    try:
+        return parse(_Reader(data))
+    except struct.error:
+        raise BadMessage("message", f"truncated ({len(data)} bytes)", "truncated") from None
+
+
+def read_odometry(data):
+    """(stamp [ns], eta NED, nu FRD) from a serialized nav_msgs/Odometry, checked as
+    conversions.state_from_odometry checks the object."""
+    def parse(reader):
+        stamp = reader.stamp_ns()
+        frame_id, child_frame_id = reader.string("header.frame_id"), reader.string("child_frame_id")
+        pose = reader.doubles("pose")
+        reader.skip_covariance()
+        twist = reader.doubles("vector6")
+        reader.skip_covariance()
+        return stamp, frame_id, child_frame_id, pose, twist
+    stamp, frame_id, child_frame_id, pose, twist = _read(data, parse)
+    eta, nu = odometry_state(frame_id, child_frame_id, pose[:3], pose[3:], twist[:3], twist[3:])
+    return stamp, eta, nu
+
+
+def read_reference(data):
+    """(stamp [ns], y_ref NED/ZYX) from a serialized geometry_msgs/PoseStamped (the LOS reference)."""
+    def parse(reader):
+        return reader.stamp_ns(), reader.string("header.frame_id"), reader.doubles("pose")
+    stamp, frame_id, pose = _read(data, parse)
+    return stamp, reference_state(frame_id, pose[:3], pose[3:])
+
+
+def read_wrench(data):
+    """(stamp [ns], tau FRD) from a serialized geometry_msgs/WrenchStamped in base_link."""
+    def parse(reader):
+        return reader.stamp_ns(), reader.string("header.frame_id"), reader.doubles("vector6")
+    stamp, frame_id, wrench = _read(data, parse)
+    return stamp, wrench_state(frame_id, wrench[:3], wrench[3:])
+
+
+def read_clock(data):
+    """The time [ns] a serialized rosgraph_msgs/Clock carries."""
+    return _read(data, _Reader.stamp_ns)
+
+
+def read_header_stamp(data):
+    """The header stamp [ns] of any serialized message that begins with a std_msgs/Header."""
+    return _read(data, _Reader.stamp_ns)
+
+
+@dataclass(frozen=True)
+class Status:
+    """A diagnostic_msgs/DiagnosticStatus read from bytes; `level` as rclpy's constants are (one byte)."""
+
+    level: bytes
+    name: str
+    message: str
+    hardware_id: str
+    values: dict                # key -> value text (a repeated key: the last one, as a dict of the object's)
+
+
+def _status(reader):
+    level, name, message = reader.octet(), reader.string("name"), reader.string("message")
+    hardware_id = reader.string("hardware_id")
+    values = {}
+    for _ in range(reader.count("values", 10)):         # a KeyValue: two strings of at least 5 bytes
+        key = reader.string("values.key")
+        values[key] = reader.string("values.value")
+    return Status(level, name, message, hardware_id, values)
+
+
+def read_diagnostic_status(data):
+    """A serialized diagnostic_msgs/DiagnosticStatus (the mission's progress) as a Status."""
+    return _read(data, _status)
+
+
+def read_diagnostic_array(data):
+    """(header stamp [ns], [Status]) of a serialized diagnostic_msgs/DiagnosticArray."""
+    def parse(reader):
+        stamp = reader.stamp_ns()
+        reader.string("header.frame_id")
+        return stamp, [_status(reader) for _ in range(reader.count("status", 20))]     # 20: a status's least size
+    return _read(data, parse)
+
+
+class _Writer:
+    """Little-endian plain CDR into one buffer; `data()` is what Publisher.publish takes."""
+
+    __slots__ = ("_buffer",)
+
+    def __init__(self):
+        self._buffer = bytearray(_ENCAPSULATION_LE)
+
+    def _align(self, alignment):
+        self._buffer += bytes(-(len(self._buffer) - _ORIGIN) % alignment)
+
+    def stamp(self, nanoseconds):
+        self._align(4)
+        self._buffer += _WRITE["time"].pack(int(nanoseconds // 1_000_000_000), int(nanoseconds % 1_000_000_000))
+
+    def uint32(self, value):
+        self._align(4)
+        self._buffer += _WRITE["uint32"].pack(value)
+
+    def octet(self, value):
+        """A byte field: an int, or a one-byte bytes as rclpy's constants are (DiagnosticStatus.OK)."""
+        self._buffer += value if isinstance(value, bytes) else bytes((value,))
+
+    def string(self, text):
+        """A string, up to its first NUL as rclpy writes it (through a C string)."""
+        encoded = text.encode().split(b"\x00", 1)[0]
+        self.uint32(len(encoded) + 1)
+        self._buffer += encoded + b"\x00"
+
+    def doubles(self, values):
+        self._align(8)
+        self._buffer += struct.pack(f"<{len(values)}d", *values)
+
+    def header(self, stamp, frame_id):
+        self.stamp(stamp)
+        self.string(frame_id)
+
+    def data(self):
+        return bytes(self._buffer)
+
+
+def _covariance(variances):
+    """A 6x6 row-major covariance with `variances` on its diagonal (zeros without them)."""
+    if variances is None:
+        return _ZERO_COVARIANCE
+    values = [0.0] * COVARIANCE_SIZE
+    values[::7] = [float(v) for v in variances]
+    return values
+
+
+def odometry_data(eta, nu, stamp, pose_variance=None, twist_variance=None):
+    """conversions.odometry_msg, serialized: pose of base_link in map (ENU), twist in base_link (FLU)."""
+    position, quat, linear, angular = state_to_enu_flu(eta, nu)
+    writer = _Writer()
+    writer.header(stamp, MAP_FRAME)
+    writer.string(BODY_FRAME)
+    writer.doubles((*position, *quat))
+    writer.doubles(_covariance(pose_variance))
+    writer.doubles((*linear, *angular))
+    writer.doubles(_covariance(twist_variance))
+    return writer.data()
+
+
+def reference_data(y_ref, stamp):
+    """conversions.reference_msg, serialized: the 6-D reference as a pose in map."""
+    position, quat = eta_to_pose_enu(y_ref)
+    writer = _Writer()
+    writer.header(stamp, MAP_FRAME)
+    writer.doubles((*position, *quat))
+    return writer.data()
+
+
+def wrench_data(tau, stamp):
+    """conversions.wrench_msg, serialized: a generalised force (FRD) as a wrench in base_link (FLU)."""
+    writer = _Writer()
+    writer.header(stamp, BODY_FRAME)
+    writer.doubles(tuple(body_6d_frd_to_flu(tau)))
+    return writer.data()
+
+
+def current_data(velocity_ned, stamp):
+    """The ocean current (NED [m/s]) as a geometry_msgs/TwistStamped in map (ENU), serialized:
+    linear = the water's velocity, angular zero."""
+    writer = _Writer()
+    writer.header(stamp, MAP_FRAME)
+    writer.doubles((*ned_to_enu(velocity_ned), 0.0, 0.0, 0.0))
+    return writer.data()
+
+
+def clock_data(stamp):
+    """A rosgraph_msgs/Clock of `stamp` [ns], serialized."""
+    writer = _Writer()
+    writer.stamp(stamp)
+    return writer.data()
+
+
+def diagnostic_array_data(stamp, statuses):
+    """A diagnostic_msgs/DiagnosticArray, serialized; `statuses` are (level, name, message,
+    hardware_id, values) with values a dict, each value written as conversions.status writes it."""
+    writer = _Writer()
+    writer.header(stamp, "")
+    writer.uint32(len(statuses))
+    for level, name, message, hardware_id, values in statuses:
+        writer.octet(level)
+        writer.string(name)
+        writer.string(message)
+        writer.string(hardware_id)
+        writer.uint32(len(values))
+        for key, value in values.items():
+            writer.string(key)
+            writer.string(value_text(value))
+    return writer.data()

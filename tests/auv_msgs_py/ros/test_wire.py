@@ -1,0 +1,226 @@
+"""The CDR reader and writers of auv_msgs_py.ros.wire against rclpy's own (de)serializer.
+
+The writers must give what rclpy would have sent for the same message object (rclpy reads
+them back into objects equal to the conversions' ones); the readers must give exactly what
+the conversions give from the object rclpy decodes, and refuse the same messages for the
+same reasons; nothing malformed may raise anything but BadMessage.
+"""
+
+import struct
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+from hypothesis import given
+from hypothesis import strategies as st
+from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+
+from auv_msgs_py.core.frames import MAP_FRAME, ned_to_enu
+from auv_msgs_py.ros import wire
+from auv_msgs_py.ros.conversions import (
+    BadMessage,
+    current_msg,
+    odometry_msg,
+    reference_from_msg,
+    reference_msg,
+    state_from_odometry,
+    status,
+    time_msg,
+    wrench_from_msg,
+    wrench_msg,
+)
+
+finite = st.floats(-1e3, 1e3, allow_subnormal=True)
+vector6 = st.lists(finite, min_size=6, max_size=6).map(np.array)
+angles = st.tuples(st.floats(-np.pi, np.pi), st.floats(-1.5, 1.5), st.floats(-np.pi, np.pi))
+eta = st.tuples(finite, finite, finite, *[st.just(0.0)] * 3).flatmap(
+    lambda xyz: angles.map(lambda a: np.array([*xyz[:3], *a])))
+stamp = st.integers(-2**31 * 10**9, 2**31 * 10**9 - 1)      # what int32 seconds can carry
+variances = st.none() | st.lists(st.floats(0.0, 10.0), min_size=6, max_size=6)
+any_float = st.floats(allow_nan=True, allow_infinity=True)
+text = st.text(max_size=12)
+
+
+def decoded_equal(data, expected):
+    """rclpy reads `data` as it reads its own serialization of `expected` (a string goes through C:
+    up to its first NUL)."""
+    cls = type(expected)
+    assert deserialize_message(data, cls) == deserialize_message(serialize_message(expected), cls)
+
+
+@given(eta, vector6, stamp, variances)
+def test_odometry_is_written_as_rclpy_writes_the_conversions_message(pose, twist, nanoseconds, pose_variance):
+    twist_variance = None if pose_variance is None else pose_variance[::-1]
+    decoded_equal(wire.odometry_data(pose, twist, nanoseconds, pose_variance, twist_variance),
+                  odometry_msg(pose, twist, nanoseconds, pose_variance, twist_variance))
+
+
+@given(eta, vector6, stamp)
+def test_reference_wrench_current_and_clock_are_written_as_rclpy_writes_them(pose, vector, nanoseconds):
+    decoded_equal(wire.reference_data(pose, nanoseconds), reference_msg(pose, nanoseconds))
+    decoded_equal(wire.wrench_data(vector, nanoseconds), wrench_msg(vector, nanoseconds))
+    decoded_equal(wire.current_data(vector[:3], nanoseconds), current_msg(vector[:3], nanoseconds))
+    decoded_equal(wire.clock_data(nanoseconds), Clock(clock=time_msg(nanoseconds)))
+
+
+def sample_values(values):
+    """A node's kind of values (a float at full precision, an int, a flag, text) and `values`."""
+    return {"a float": 0.1 + 0.2, "an int": -3, "a flag": True, "text": "x", **values}
+
+
+@given(stamp, st.sampled_from([DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR, 3]),
+       text, text, st.dictionaries(text, text | any_float | st.integers(), max_size=4), st.integers(0, 3))
+def test_diagnostics_are_written_as_rclpy_writes_them(nanoseconds, level, name, message, values, count):
+    statuses = [(level, f"{name}{i}", message, "auv", sample_values(values)) for i in range(count)]
+    expected = DiagnosticArray(status=[status(n, bytes((lv,)) if isinstance(lv, int) else lv, m, v)
+                                       for lv, n, m, _, v in statuses])
+    expected.header.stamp = time_msg(nanoseconds)
+    data = wire.diagnostic_array_data(nanoseconds, statuses)
+    decoded_equal(data, expected)
+    read_stamp, read = wire.read_diagnostic_array(serialize_message(expected))
+    assert read_stamp == nanoseconds and len(read) == count
+    for entry, original in zip(read, deserialize_message(serialize_message(expected), DiagnosticArray).status):
+        assert (entry.level, entry.name, entry.message, entry.hardware_id) == (
+            original.level, original.name, original.message, original.hardware_id)
+        assert entry.values == {kv.key: kv.value for kv in original.values}
+    single = wire.read_diagnostic_status(serialize_message(expected.status[0])) if count else None
+    assert single is None or single == read[0]
+
+
+def outcome(read, data):
+    """What a reader makes of `data`: its result, or the (field, reason) it refused it for."""
+    try:
+        return read(data)
+    except BadMessage as error:
+        return ("refused", error.field, error.reason)
+
+
+def time_stamp(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def assert_same(read, convert, msg):
+    """The reader on rclpy's bytes of `msg` gives what `convert(msg)` gives (stamp first), bit for bit."""
+    ours = outcome(read, serialize_message(msg))
+    try:
+        theirs = convert(msg)
+    except BadMessage as error:
+        assert ours == ("refused", error.field, error.reason)
+        return
+    assert ours[0] == time_stamp(msg)
+    for mine, reference in zip(ours[1:], theirs if isinstance(theirs, tuple) else (theirs,)):
+        assert np.asarray(mine).tobytes() == np.asarray(reference).tobytes()
+
+
+frame = st.sampled_from(["map", "base_link", "", "odom", "mäp"]) | text
+
+
+@given(stamp, frame, frame, st.lists(any_float | finite, min_size=13, max_size=13))
+def test_odometry_is_read_as_the_conversions_read_the_object(nanoseconds, frame_id, child, values):
+    msg = Odometry()
+    msg.header.stamp, msg.header.frame_id, msg.child_frame_id = time_msg(nanoseconds), frame_id, child
+    position, orientation, twist = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+    position.x, position.y, position.z = values[:3]
+    orientation.x, orientation.y, orientation.z, orientation.w = values[3:7]
+    twist.linear.x, twist.linear.y, twist.linear.z, twist.angular.x, twist.angular.y, twist.angular.z = values[7:]
+    msg.pose.covariance[::7] = values[7:]            # ignored by both
+    assert_same(wire.read_odometry, state_from_odometry, msg)
+    msg.header.frame_id, msg.child_frame_id = "map", "base_link"
+    assert_same(wire.read_odometry, state_from_odometry, msg)
+
+
+@given(stamp, frame, st.lists(any_float | finite, min_size=7, max_size=7))
+def test_reference_and_wrench_are_read_as_the_conversions_read_the_objects(nanoseconds, frame_id, values):
+    pose = PoseStamped()
+    pose.header.stamp, pose.header.frame_id = time_msg(nanoseconds), frame_id
+    pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = values[:3]
+    q = pose.pose.orientation
+    q.x, q.y, q.z, q.w = values[3:]
+    assert_same(wire.read_reference, reference_from_msg, pose)
+    wrench = WrenchStamped()
+    wrench.header.stamp, wrench.header.frame_id = time_msg(nanoseconds), frame_id
+    w = wrench.wrench
+    w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z = values[:6]
+    assert_same(wire.read_wrench, wrench_from_msg, wrench)
+    wrench.header.frame_id = "base_link"
+    assert_same(wire.read_wrench, wrench_from_msg, wrench)
+
+
+@pytest.mark.parametrize("orientation", [(1e308, 1e308, 0.0, 0.0), (1e-300, 0.0, 0.0, 0.0)])
+def test_a_quaternion_whose_norm_is_not_a_float_is_refused(orientation):
+    """Finite components whose norm overflows (or underflows to zero) name no rotation: a drop, not a crash."""
+    pose = PoseStamped()
+    pose.header.frame_id = "map"
+    q = pose.pose.orientation
+    q.x, q.y, q.z, q.w = orientation
+    with pytest.raises(BadMessage, match="pose.orientation"):
+        reference_from_msg(pose)
+    assert_same(wire.read_reference, reference_from_msg, pose)
+
+
+def test_a_message_in_the_graph_travels_exactly():
+    """What the plant writes, the MPC reads: the float64 values survive the trip bit for bit."""
+    pose, twist = np.array([1.5, -2.25, 3.0, 0.1, -0.2, 2.9]), np.array([1.0, 0.1, -0.2, 0.01, 0.02, -0.03])
+    stamp_ns, read_pose, read_twist = wire.read_odometry(wire.odometry_data(pose, twist, 42))
+    expected = state_from_odometry(odometry_msg(pose, twist, 42))
+    assert stamp_ns == 42
+    assert read_pose.tobytes() == expected[0].tobytes() and read_twist.tobytes() == expected[1].tobytes()
+
+
+def big_endian(little_endian, layout):
+    """The same message in big-endian CDR: `layout` is the struct format of its body (no padding change)."""
+    body = struct.unpack("<" + layout, little_endian[4:4 + struct.calcsize("<" + layout)])
+    return b"\x00\x00\x00\x00" + struct.pack(">" + layout, *body) + little_endian[4 + struct.calcsize(layout):]
+
+
+def test_big_endian_messages_are_read_too():
+    data = wire.wrench_data(np.array([1.0, -2.0, 3.5, 0.0, 0.25, -7.0]), 1_500_000_000)
+    # WrenchStamped: int32 sec, uint32 nanosec, uint32 length, "base_link\0" (10 bytes), 2 bytes pad, 6 doubles
+    swapped = big_endian(data, "iII10s2x6d")
+    assert swapped != data
+    stamp_ns, tau = wire.read_wrench(swapped)
+    assert stamp_ns == 1_500_000_000 and tau.tobytes() == wire.read_wrench(data)[1].tobytes()
+    assert wire.read_clock(b"\x00\x00\x00\x00" + struct.pack(">iI", -2, 5)) == -1_999_999_995
+
+
+@pytest.mark.parametrize("read, data", [
+    (wire.read_odometry, wire.odometry_data(np.zeros(6), np.zeros(6), 5)),
+    (wire.read_reference, wire.reference_data(np.zeros(6), 5)),
+    (wire.read_wrench, wire.wrench_data(np.zeros(6), 5)),
+    (wire.read_clock, wire.clock_data(5)),
+    (wire.read_diagnostic_array, wire.diagnostic_array_data(5, [(b"\x01", "/mpc", "m", "auv", {"k": 1.0})] * 2)),
+], ids=["odometry", "reference", "wrench", "clock", "diagnostics"])
+def test_malformed_bytes_are_refused_as_bad_messages(read, data):
+    read(data)
+    for cut in range(len(data)):            # every truncation
+        with pytest.raises(BadMessage):
+            read(data[:cut])
+    for header in (b"\x00\x07\x00\x00", b"\x00\x09\x00\x00", b"\x01\x01\x00\x00"):      # XCDR2, PL_CDR2, junk
+        with pytest.raises(BadMessage, match="encapsulation"):
+            read(header + data[4:])
+
+
+def test_an_absurd_sequence_length_is_refused_before_it_is_looped_over():
+    data = bytearray(wire.diagnostic_array_data(5, []))
+    data[-4:] = struct.pack("<I", 2**31)
+    with pytest.raises(BadMessage, match="cannot fit"):
+        wire.read_diagnostic_array(bytes(data))
+
+
+def test_a_string_without_its_nul_is_refused():
+    data = bytearray(wire.reference_data(np.zeros(6), 5))
+    data[15] = ord("x")                     # "map\0" -> "mapx"
+    with pytest.raises(BadMessage, match="malformed"):
+        wire.read_reference(bytes(data))
+
+
+def test_the_current_keeps_its_direction():
+    """The current's twist is in map (ENU): the water's velocity, no rotation."""
+    msg = deserialize_message(wire.current_data(np.array([1.0, 2.0, -0.5]), 0), TwistStamped)
+    assert msg.header.frame_id == MAP_FRAME and msg.header.stamp == Time()
+    np.testing.assert_array_equal([msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z],
+                                  ned_to_enu([1.0, 2.0, -0.5]))
