@@ -134,7 +134,7 @@ class PlantNode(Node):
             self._odom.publish(self._measured[1])
             self._truth.publish(odometry_data(self._plant.eta, self._plant.nu, self.stamp))
         if self._trail.add(self._k, self._plant.eta, self.stamp):
-            self._path.publish(self._trail.msg)
+            self._path.publish(self._trail.data)
         self._last_sent = time.monotonic()
 
     def _on_liveliness(self, event):

@@ -6,6 +6,7 @@ the conversions give from the object rclpy decodes, and refuse the same messages
 same reasons; nothing malformed may raise anything but BadMessage.
 """
 
+import os
 import struct
 
 import numpy as np
@@ -13,13 +14,13 @@ import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 
-from auv_msgs_py.core.frames import MAP_FRAME, ned_to_enu
+from auv_msgs_py.core.frames import MAP_FRAME, eta_to_pose_enu, ned_to_enu
 from auv_msgs_py.ros import wire
 from auv_msgs_py.ros.conversions import (
     BadMessage,
@@ -33,6 +34,7 @@ from auv_msgs_py.ros.conversions import (
     wrench_from_msg,
     wrench_msg,
 )
+from auv_msgs_py.ros.markers import PathTrail
 
 finite = st.floats(-1e3, 1e3, allow_subnormal=True)
 vector6 = st.lists(finite, min_size=6, max_size=6).map(np.array)
@@ -211,11 +213,71 @@ def test_an_absurd_sequence_length_is_refused_before_it_is_looped_over():
         wire.read_diagnostic_array(bytes(data))
 
 
-def test_a_string_without_its_nul_is_refused():
+def test_strings_are_read_as_fast_cdr_reads_them():
+    """A string without its NUL is read whole, a zero length is the empty string, as rclpy reads them."""
     data = bytearray(wire.reference_data(np.zeros(6), 5))
-    data[15] = ord("x")                     # "map\0" -> "mapx"
-    with pytest.raises(BadMessage, match="malformed"):
-        wire.read_reference(bytes(data))
+    assert data[16:20] == b"map\x00"          # after the encapsulation, the stamp and the length
+    data[19] = ord("x")
+    no_nul = bytes(data)
+    assert deserialize_message(no_nul, PoseStamped).header.frame_id == "mapx"
+    assert outcome(wire.read_reference, no_nul) == ("refused", "header.frame_id", "header.frame_id: unexpected frame")
+    empty = wire.diagnostic_array_data(5, [(b"\x00", "", "", "", {})])
+    assert [entry.name for entry in wire.read_diagnostic_array(empty)[1]] == [""]
+
+
+SAMPLE_ARRAY = DiagnosticArray(status=[status("/mpc", b"\x01", "solved", {"solve_time_s": 1.5e-4, "b": "x"}),
+                                       status("/plant", b"\x02", "", {})])
+MUTATED = {      # message type, reader, the old path (rclpy's object and the conversions), bytes to mutate
+    "odometry": (Odometry, wire.read_odometry, lambda m: (time_stamp(m), *state_from_odometry(m)),
+                 wire.odometry_data(np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3]), np.ones(6), 7)),
+    "reference": (PoseStamped, wire.read_reference, lambda m: (time_stamp(m), reference_from_msg(m)),
+                  wire.reference_data(np.array([1.0, 2.0, 3.0, 0.0, 0.2, 0.3]), 7)),
+    "wrench": (WrenchStamped, wire.read_wrench, lambda m: (time_stamp(m), wrench_from_msg(m)),
+               wire.wrench_data(np.ones(6), 7)),
+    "clock": (Clock, wire.read_clock, lambda m: m.clock.sec * 1_000_000_000 + m.clock.nanosec, wire.clock_data(5)),
+    "diagnostics": (DiagnosticArray, wire.read_diagnostic_array,
+                    lambda m: (time_stamp(m), [wire.Status(s.level, s.name, s.message, s.hardware_id,
+                                                           {kv.key: kv.value for kv in s.values}) for s in m.status]),
+                    serialize_message(SAMPLE_ARRAY)),
+}
+
+
+def comparable(value):
+    """Results as plain values: arrays by their bytes (bit for bit), the rest as they are."""
+    if isinstance(value, np.ndarray):
+        return value.tobytes()
+    if isinstance(value, (tuple, list)):
+        return [comparable(v) for v in value]
+    return value
+
+
+@settings(max_examples=int(os.environ.get("AUV_FUZZ_EXAMPLES", "300")))
+@given(st.sampled_from(sorted(MUTATED)), st.lists(st.tuples(st.integers(4, 10**4), st.integers(0, 255)),
+                                                  min_size=1, max_size=3))
+def test_corrupted_bytes_are_read_as_rclpy_reads_them_or_refused(name, changes):
+    """Bytes changed anywhere after the header: the reader gives what rclpy's object gives through
+    the conversions, refuses what they refuse for the same reason, and raises nothing else; it may
+    refuse more only for a sequence longer than the message (which rclpy truncates)."""
+    cls, read, convert, base = MUTATED[name]
+    data = bytearray(base)
+    for position, value in changes:
+        data[position % len(data) if position % len(data) >= 4 else 4] = value
+    data = bytes(data)
+    try:
+        mine = ("read", read(data))
+    except BadMessage as error:
+        mine = ("refused", error.field, error.reason)
+    try:
+        theirs = ("read", convert(deserialize_message(data, cls)))
+    except BadMessage as error:
+        theirs = ("refused", error.field, error.reason)
+    except Exception:                       # rclpy cannot read it at all: refusing it is all one can do
+        assert mine[0] == "refused"
+        return
+    if mine[0] == "refused" and theirs[0] == "read":
+        assert mine[2].endswith("malformed"), mine      # a sequence that cannot fit
+        return
+    assert comparable(mine) == comparable(theirs)
 
 
 def test_the_current_keeps_its_direction():
@@ -224,3 +286,31 @@ def test_the_current_keeps_its_direction():
     assert msg.header.frame_id == MAP_FRAME and msg.header.stamp == Time()
     np.testing.assert_array_equal([msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z],
                                   ned_to_enu([1.0, 2.0, -0.5]))
+
+
+@given(st.lists(st.tuples(eta, stamp), max_size=6), stamp)
+def test_a_growing_path_is_written_as_rclpy_writes_the_whole_path(poses, nanoseconds):
+    """PathWriter's bytes after each pose: the Path rclpy would write with every pose so far."""
+    writer, expected = wire.PathWriter(), Path()
+    expected.header.frame_id, expected.header.stamp = MAP_FRAME, time_msg(nanoseconds)
+    decoded_equal(writer.data(nanoseconds), expected)
+    for pose, pose_stamp in poses:
+        position, quat = eta_to_pose_enu(pose)
+        writer.add(position, quat, pose_stamp)
+        element = PoseStamped()
+        element.header.stamp, element.header.frame_id = time_msg(pose_stamp), MAP_FRAME
+        element.pose.position.x, element.pose.position.y, element.pose.position.z = (float(v) for v in position)
+        o = element.pose.orientation
+        o.x, o.y, o.z, o.w = (float(v) for v in quat)
+        expected.poses.append(element)
+        decoded_equal(writer.data(nanoseconds), expected)
+
+
+def test_the_path_trail_keeps_one_pose_per_period_and_no_resend():
+    trail = PathTrail(every=10)
+    samples = (0, 0, 3, 10, 15, 19, 20, 41)
+    grew = [trail.add(k, np.array([k, 0.0, 0.0, 0.0, 0.0, 0.0]), k * 100_000_000) for k in samples]
+    assert grew == [True, False, False, True, False, False, True, True]
+    path = deserialize_message(trail.data, Path)
+    assert [pose.pose.position.y for pose in path.poses] == [0.0, 10.0, 20.0, 41.0]     # NED x is ENU y
+    assert path.header.stamp == time_msg(41 * 100_000_000)

@@ -10,6 +10,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import serialize_message
 
 from auv_msgs_py.ros.conversions import status, time_msg
+from auv_msgs_py.ros.wire import diagnostic_array_data
 from auv_sim.cli import exit_status, main
 from auv_sim.sil.metrics import FAULT_KINDS, Faults
 from auv_sim.sil.run_log import RunAssembler, RunLog
@@ -79,3 +80,16 @@ def test_drop_counts_of_a_respawned_node_add_up_and_stop_at_the_runs_end():
     run._add_drops(faults, stop=5_000)
     assert faults.as_dict()["dropped_messages"]["by_topic"] == {"/auv/odom": {"pose.pose.position: not finite": 13}}
     assert faults.as_dict()["dropped_messages"]["first_time_s"] == pytest.approx(1e-7)
+
+
+@pytest.mark.parametrize("values", [
+    {"solve_time_s": "0.1"},                                                # a solver record without its iterations
+    {"drop /auv/odom | x": "1", "dropped.first_stamp_ns": "soon"},          # a first stamp that is no number
+    {"drop /auv/odom | x": "many"},
+])
+def test_diagnostics_of_another_kind_are_passed_over_not_raised(values):
+    """Somebody else's /diagnostics with our keys but not our values: the assembler (the launcher's
+    monitor, the report) skips the entry instead of failing on it."""
+    run = RunAssembler()
+    run.add("/diagnostics", diagnostic_array_data(5, [(b"\x00", "/other", "m", "hw", values)]))
+    assert run.solver == {} and run.drop_reports == []

@@ -6,7 +6,7 @@ the plant's own state it means the integration diverged, which ends the run. The
 generous (a hundred times what the Naminow-D ever reaches) so that no real run meets them.
 """
 
-import numpy as np
+import math
 
 POSITION_LIMIT_M = 1e5              # |x|, |y|, |z| in map [m]
 LINEAR_VELOCITY_LIMIT_MPS = 50.0    # |u|, |v|, |w| [m/s]
@@ -15,19 +15,22 @@ FORCE_LIMIT_N = 1e6                 # |force| [N] and |torque| [N m] of a comman
 
 
 def beyond(values, limit):
-    """True when any of `values` is non-finite or its magnitude exceeds `limit`."""
-    values = np.asarray(values, dtype=float)
-    return not np.all(np.isfinite(values)) or bool(np.any(np.abs(values) > limit))
+    """True when any of `values` (floats) is non-finite or its magnitude exceeds `limit`.
+
+    On Python floats: the plant asks this every sample, and for three values numpy's
+    reductions cost several times more (a NaN fails `abs(v) <= limit` as it should)."""
+    return not all(abs(v) <= limit for v in values)
 
 
 def state_out_of_bounds(eta, nu):
     """Why the state (eta NED, nu FRD) is not physical, or None if it is."""
+    eta, nu = [float(v) for v in eta], [float(v) for v in nu]
     if beyond(eta[:3], POSITION_LIMIT_M):
-        return f"position {np.asarray(eta[:3]).tolist()} beyond +-{POSITION_LIMIT_M:g} m"
-    if not np.all(np.isfinite(eta[3:])):
-        return f"attitude {np.asarray(eta[3:]).tolist()} not finite"
+        return f"position {eta[:3]} beyond +-{POSITION_LIMIT_M:g} m"
+    if not all(map(math.isfinite, eta[3:])):
+        return f"attitude {eta[3:]} not finite"
     if beyond(nu[:3], LINEAR_VELOCITY_LIMIT_MPS):
-        return f"linear velocity {np.asarray(nu[:3]).tolist()} beyond +-{LINEAR_VELOCITY_LIMIT_MPS:g} m/s"
+        return f"linear velocity {nu[:3]} beyond +-{LINEAR_VELOCITY_LIMIT_MPS:g} m/s"
     if beyond(nu[3:], ANGULAR_VELOCITY_LIMIT_RADPS):
-        return f"angular velocity {np.asarray(nu[3:]).tolist()} beyond +-{ANGULAR_VELOCITY_LIMIT_RADPS:g} rad/s"
+        return f"angular velocity {nu[3:]} beyond +-{ANGULAR_VELOCITY_LIMIT_RADPS:g} rad/s"
     return None

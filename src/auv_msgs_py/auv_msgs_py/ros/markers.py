@@ -13,13 +13,13 @@ every sample is /auv/reference.)
 second of sim time, published by the plant each time it grows.
 """
 
-from geometry_msgs.msg import Point, PoseStamped
-from nav_msgs.msg import Path
+from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from auv_msgs_py.core.frames import MAP_FRAME, eta_to_pose_enu
 from auv_msgs_py.ros.conversions import time_msg
+from auv_msgs_py.ros.wire import PathWriter
 
 WAYPOINT_DIAMETER_M = 0.8
 LOS_DIAMETER_M = 0.5
@@ -78,12 +78,14 @@ def _point(values):
 
 
 class PathTrail:
-    """The path flown, decimated to one pose every `every` samples; add() says when it grew."""
+    """The path flown, decimated to one pose every `every` samples; add() says when it grew.
+
+    Kept serialized (auv_msgs_py.ros.wire.PathWriter): the plant publishes it each time it grows."""
 
     def __init__(self, every):
         self.every = max(1, int(every))
-        self._msg = Path()
-        self._msg.header.frame_id = MAP_FRAME
+        self._path = PathWriter()
+        self._stamp = 0             # of the newest pose: the Path's own stamp
         self._next = 0              # the next sample index to keep
 
     def add(self, k, eta, stamp):
@@ -91,17 +93,11 @@ class PathTrail:
         if k < self._next:
             return False            # a re-sent or skipped sample
         self._next = (k // self.every + 1) * self.every
-        position, quat = eta_to_pose_enu(eta)
-        pose = PoseStamped()
-        pose.header.stamp = time_msg(stamp)
-        pose.header.frame_id = MAP_FRAME
-        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in position)
-        o = pose.pose.orientation
-        o.x, o.y, o.z, o.w = (float(v) for v in quat)
-        self._msg.poses.append(pose)
-        self._msg.header.stamp = pose.header.stamp
+        self._path.add(*eta_to_pose_enu(eta), stamp)
+        self._stamp = stamp
         return True
 
     @property
-    def msg(self):
-        return self._msg
+    def data(self):
+        """The nav_msgs/Path so far, serialized, stamped with its newest pose."""
+        return self._path.data(self._stamp)

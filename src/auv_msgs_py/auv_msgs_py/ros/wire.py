@@ -22,7 +22,10 @@ write little-endian, as rmw_fastrtps does on this machine's architecture.
 
 The values are checked by the same functions as a message object's (auv_msgs_py.ros.
 conversions), so a node drops the same messages for the same reasons, whichever way a
-message came, and a float64 travels exactly: the trajectories do not change.
+message came, and a float64 travels exactly: the trajectories do not change. Malformed
+bytes are refused as a BadMessage where rclpy would refuse them too, and in two cases
+where it would not: another representation than plain CDR, and a sequence longer than
+what is left of the message (rclpy's C layer then keeps what it read, with a warning).
 """
 
 import struct
@@ -75,12 +78,13 @@ class _Reader:
         return sec * 1_000_000_000 + nanosec
 
     def string(self, field):
+        """A string as Fast CDR reads one for rclpy: `length` bytes (zero: the empty string), up to
+        the first NUL; only a length beyond the message's end is refused."""
         (length,) = self._unpack("uint32", 4)
         end = self._offset + length
-        if length == 0 or end > len(self._data) or self._data[end - 1] != 0:
-            raise BadMessage(field, "malformed string", "malformed")
-        # Up to the first NUL, as rclpy's C strings read it.
-        text = bytes(self._data[self._offset:end - 1]).split(b"\x00", 1)[0].decode("utf-8", "replace")
+        if end > len(self._data):
+            raise BadMessage(field, f"a string of {length} bytes beyond the message's end", "malformed")
+        text = bytes(self._data[self._offset:end]).split(b"\x00", 1)[0].decode("utf-8", "replace")
         self._offset = end
         return text
 
@@ -216,8 +220,10 @@ class _Writer:
         self._buffer += _WRITE["uint32"].pack(value)
 
     def octet(self, value):
-        """A byte field: an int, or a one-byte bytes as rclpy's constants are (DiagnosticStatus.OK)."""
-        self._buffer += value if isinstance(value, bytes) else bytes((value,))
+        """A byte field: an int 0-255, or one byte as rclpy's constants are (DiagnosticStatus.OK)."""
+        if isinstance(value, bytes) and len(value) != 1:
+            raise ValueError(f"a byte field takes one byte, got {value!r}")
+        self._buffer += value if isinstance(value, bytes) else bytes((value,))     # bytes(): 0-255 or ValueError
 
     def string(self, text):
         """A string, up to its first NUL as rclpy writes it (through a C string)."""
@@ -283,6 +289,33 @@ def current_data(velocity_ned, stamp):
     writer.header(stamp, MAP_FRAME)
     writer.doubles((*ned_to_enu(velocity_ned), 0.0, 0.0, 0.0))
     return writer.data()
+
+
+class PathWriter:
+    """A nav_msgs/Path in map that only grows, serialized as it grows: each pose is written once
+    (as a PoseStamped at its place in the sequence) and `data(stamp)` copies the bytes out,
+    where rclpy would convert every pose of the Path again at each publish (1.5 ms for the
+    paper mission's 186 poses)."""
+
+    def __init__(self):
+        self._writer = _Writer()
+        self._writer.header(0, MAP_FRAME)           # the stamp is set in the copy `data` returns
+        self._count_at = len(self._writer._buffer)
+        self._writer.uint32(0)
+        self.count = 0
+
+    def add(self, position_enu, quaternion, stamp):
+        """Append a pose (position ENU [m], orientation [x y z w]) stamped `stamp` [ns]."""
+        self._writer.header(stamp, MAP_FRAME)
+        self._writer.doubles((*position_enu, *quaternion))
+        self.count += 1
+
+    def data(self, stamp):
+        """The Path so far, its header stamped `stamp` [ns]."""
+        buffer = bytearray(self._writer._buffer)
+        _WRITE["time"].pack_into(buffer, _ORIGIN, int(stamp // 1_000_000_000), int(stamp % 1_000_000_000))
+        _WRITE["uint32"].pack_into(buffer, self._count_at, self.count)
+        return bytes(buffer)
 
 
 def clock_data(stamp):

@@ -9,7 +9,8 @@
 * the plant's step; the real-time factor and peak memory of the paper mission in the
   plain loop (on each backend), in the ROS graph on one executor, and with the nodes as
   processes; and the floor under the graph: an empty message round trip over three
-  publisher/subscriber hops (as plant -> guidance -> MPC -> plant) on the graph's executor.
+  publisher/subscriber hops (as plant -> guidance -> MPC -> plant) on the graph's executor,
+  in one process and with one hop per process.
 Times are wall-clock on this machine, and beside them the CPU time of the timed thread
 (or process), which a machine shared with other work disturbs far less (a preempted step
 shows in its wall time, p99 and max above all, not in its CPU time): compare ratios
@@ -101,25 +102,29 @@ def qp_assembly(vehicle, params, states):
     return {**percentiles(times), **percentiles(cpu, "cpu_")}
 
 
-def pubsub_floor(domain_id, round_trips=2000):
-    """Round trips of an empty message over three hops, three nodes on one EventsExecutor.
+def pubsub_floor(domain_id, round_trips=2000, hops=(0, 1, 2)):
+    """Round trips of an empty message over three hops (hop i reads hop i-1's topic and writes
+    its own), the `hops` given running here as nodes on one EventsExecutor.
 
     The graph's sample is the same shape (odometry -> guidance -> reference -> MPC ->
     wrench -> plant) with the same QoS and executor; 0.1 s over the round trip is the
-    real-time factor no lockstep graph on this machine can exceed.
+    real-time factor no lockstep graph on this machine can exceed. With every hop here it
+    is the in-process graph's floor; with one hop per process (pubsub_floor_processes), the
+    node processes'. Hop 0 times the trips and returns them; a process without hop 0
+    forwards until it is stopped.
     """
     import rclpy
     from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import Empty
 
-    from auv_msgs_py.ros.qos import STREAM_QOS
+    from auv_msgs_py.ros.qos import INPUT_QOS, STREAM_QOS
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     executor = EventsExecutor(context=context)
     try:
-        nodes = [rclpy.create_node(f"floor_{i}", context=context) for i in range(3)]
-        publishers = [node.create_publisher(Empty, f"/floor/hop_{i}", STREAM_QOS) for i, node in enumerate(nodes)]
+        nodes = {i: rclpy.create_node(f"floor_{i}", context=context) for i in hops}
+        publishers = {i: node.create_publisher(Empty, f"/floor/hop_{i}", STREAM_QOS) for i, node in nodes.items()}
         stamps = []
 
         def forward(i):
@@ -131,13 +136,22 @@ def pubsub_floor(domain_id, round_trips=2000):
                 publishers[i].publish(msg)
             return on_message
 
-        for i, node in enumerate(nodes):
-            node.create_subscription(Empty, f"/floor/hop_{(i - 1) % 3}", forward(i), STREAM_QOS)
+        for i, node in nodes.items():
+            # Volatile readers: a hop that matches late gets no replayed history (one message in the ring).
+            node.create_subscription(Empty, f"/floor/hop_{(i - 1) % 3}", forward(i), INPUT_QOS)
             executor.add_node(node)
-        deadline = time.monotonic() + 30.0
-        while any(pub.get_subscription_count() < 1 for pub in publishers):
+        if 0 not in hops:
+            while True:                 # until the caller stops this process
+                executor.spin_once(timeout_sec=1.0)
+        # Every hop's writer and reader discovered (seen from here), then a moment for their matching.
+        deadline, look = time.monotonic() + 30.0, nodes[0]
+        while any(look.count_publishers(f"/floor/hop_{i}") < 1 or look.count_subscribers(f"/floor/hop_{i}") < 1
+                  for i in range(3)):
             if time.monotonic() > deadline:
                 raise RuntimeError("floor benchmark: the three hops did not discover each other in 30 s")
+            executor.spin_once(timeout_sec=0.05)
+        settle = time.monotonic() + (0.0 if len(hops) == 3 else 1.0)
+        while time.monotonic() < settle:
             executor.spin_once(timeout_sec=0.05)
         publishers[0].publish(Empty())
         while len(stamps) <= round_trips and time.monotonic() < deadline + 600.0:
@@ -148,6 +162,25 @@ def pubsub_floor(domain_id, round_trips=2000):
     finally:
         executor.shutdown()
         rclpy.shutdown(context=context)
+
+
+_HOP = """
+import sys
+from auv_sim.experiments.bench import pubsub_floor
+pubsub_floor(int(sys.argv[1]), hops=(int(sys.argv[2]),))
+"""
+
+
+def pubsub_floor_processes(domain_id, round_trips=2000):
+    """pubsub_floor with each hop in a process of its own: the floor under `--processes`."""
+    env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM")
+    hops = [subprocess.Popen([sys.executable, "-c", _HOP, str(domain_id), str(i)], env=env) for i in (1, 2)]
+    try:
+        return pubsub_floor(domain_id, round_trips, hops=(0,))
+    finally:
+        for hop in hops:
+            hop.kill()
+            hop.wait()
 
 
 def cvxpy_baseline(vehicle, params, states, check_states=60):
@@ -240,8 +273,9 @@ def run_benchmarks(domain_id=90, report=print):
     report("the paper mission: plain loop and graph on one executor (OSQP, DAQP), graph as processes")
     results["mission"] = {f"{mode}, {solver}": mission_speed(mode, solver, domain_id + i)
                           for i, (mode, solver) in enumerate(MISSION_MODES)}
-    report("the floor: an empty 3-hop round trip on the events executor")
+    report("the floor: an empty 3-hop round trip on the events executor, in one process and across three")
     results["pubsub_floor"] = pubsub_floor(domain_id + len(MISSION_MODES))
+    results["pubsub_floor_processes"] = pubsub_floor_processes(domain_id + len(MISSION_MODES) + 1)
     return results
 
 
@@ -282,8 +316,10 @@ def format_results(results):
     for mode, row in results["mission"].items():
         per_cpu = "" if row["sim_s_per_cpu_s"] is None else f"{row['sim_s_per_cpu_s']:.1f}"
         lines.append(f"| {mode} | {row['real_time_factor']:.1f}x | {per_cpu} | {row['peak_rss_mib']:.0f} |")
-    floor = results["pubsub_floor"]
-    lines += ["", f"Floor: an empty round trip over 3 pub/sub hops on one EventsExecutor takes "
-              f"{floor['mean_ms']:.3f} ms (p50 {floor['p50_ms']:.3f}, p99 {floor['p99_ms']:.3f}): at most "
-              f"{floor['real_time_factor_bound']:.0f}x real time for any lockstep graph at Ts = 0.1 s"]
+    for key, where in (("pubsub_floor", "on one EventsExecutor"), ("pubsub_floor_processes",
+                                                                   "in three processes (one hop each)")):
+        floor = results[key]
+        lines += ["", f"Floor: an empty round trip over 3 pub/sub hops {where} takes "
+                  f"{floor['mean_ms']:.3f} ms (p50 {floor['p50_ms']:.3f}, p99 {floor['p99_ms']:.3f}): at most "
+                  f"{floor['real_time_factor_bound']:.0f}x real time for any lockstep graph so run at Ts = 0.1 s"]
     return "\n".join(lines)

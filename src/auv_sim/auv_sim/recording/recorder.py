@@ -14,6 +14,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 
+from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.node_support import Diagnostics
 from auv_msgs_py.ros.qos import INPUT_QOS, RECORD_LATCHED_QOS, RECORD_QOS
 from auv_msgs_py.ros.topics import CLOCK, LATCHED_TOPICS, TOPIC_TYPES, WAYPOINTS, message_class, type_name
@@ -64,7 +65,10 @@ class Recorder(Node):
 
     def _write(self, topic, data):
         if topic == CLOCK:
-            self._clock_taken = max(self._clock_taken, read_clock(data))
+            try:
+                self._clock_taken = max(self._clock_taken, read_clock(data))
+            except BadMessage:
+                pass                    # an unreadable /clock moves no time; it is kept all the same
         now = self._clock_taken if CLOCK in self._subscribed else self.get_clock().now().nanoseconds
         self._last_log_time = max(self._last_log_time, now)
         for listener in self.listeners:

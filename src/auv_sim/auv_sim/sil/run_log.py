@@ -136,11 +136,11 @@ class RunAssembler:
                                                    values.get("restarted") == "True"))
                 drops = {tuple(key[len(DROP_PREFIX):].split(" | ", 1)): int(value)
                          for key, value in values.items() if key.startswith(DROP_PREFIX) and " | " in key}
-            except ValueError:
+                first = int(values[FIRST_DROP_KEY]) if values.get(FIRST_DROP_KEY) else stamp
+            except (ValueError, KeyError):
                 continue                # not one of this project's records
             if drops:
-                first = values.get(FIRST_DROP_KEY)
-                self.drop_reports.append((stamp, entry.name, drops, int(first) if first else stamp))
+                self.drop_reports.append((stamp, entry.name, drops, first))
             kind = values.get("fault")
             if kind in FAULT_KINDS:
                 detail = values.get("detail", "")
