@@ -17,7 +17,7 @@ from auv_mpc.core.controller import ControllerChoice
 from auv_mpc.core.minimax import MpcParameters
 from auv_msgs_py.core.params import Section, SilParameters, read_timing
 from auv_msgs_py.core.vehicle import Vehicle, VehicleParameters
-from auv_msgs_py.ros.conversions import BadMessage
+from auv_msgs_py.ros.conversions import REFERENCE_KEY, REFERENCE_STAMP_KEY, BadMessage, reference_text
 from auv_msgs_py.ros.node_support import ERROR, OK, WARN, Diagnostics, StampGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
 from auv_msgs_py.ros.qos import COMMAND_QOS, INPUT_QOS
@@ -94,10 +94,13 @@ class MpcNode(Node):
         self._solved = (stamp, wrench)
         self._wrench.publish(wrench)
         level = ERROR if result.fallback else OK
+        # With the reference it solved for (REFERENCE_KEY): a run's log has it even when the guidance
+        # that sent it died before the launcher heard it (auv_sim.sil.run_log).
         self._diagnostics.publish(stamp, level, result.status, {
             "stamp_ns": stamp, "solve_time_s": result.solve_time, "iterations": result.iterations,
             "fallback": result.fallback, "restarted": result.restarted,
-            "worst_case_cost": result.worst_case_cost, "refused_references": self._refused})
+            "worst_case_cost": result.worst_case_cost, "refused_references": self._refused,
+            REFERENCE_STAMP_KEY: reference_stamp, REFERENCE_KEY: reference_text(y_ref)})
 
 
 def main(argv=None):

@@ -9,8 +9,18 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import serialize_message
 
-from auv_msgs_py.ros.conversions import status, time_msg
-from auv_msgs_py.ros.wire import diagnostic_array_data
+from auv_msgs_py.core.frames import ned_to_enu, reference_as_published
+from auv_msgs_py.ros.conversions import (
+    REFERENCE_KEY,
+    REFERENCE_STAMP_KEY,
+    MissionProgress,
+    mission_status_msg,
+    reference_text,
+    sample_ns,
+    status,
+    time_msg,
+)
+from auv_msgs_py.ros.wire import diagnostic_array_data, odometry_data, reference_data, wrench_data
 from auv_sim.cli import exit_status, main
 from auv_sim.sil.metrics import FAULT_KINDS, Faults
 from auv_sim.sil.run_log import RunAssembler, RunLog
@@ -93,3 +103,40 @@ def test_diagnostics_of_another_kind_are_passed_over_not_raised(values):
     run = RunAssembler()
     run.add("/diagnostics", diagnostic_array_data(5, [(b"\x00", "/other", "m", "hw", values)]))
     assert run.solver == {} and run.drop_reports == []
+
+
+def _sample_messages(k, stamp, eta, y_ref, with_reference=True):
+    """What one lockstep sample puts on the topics the assembler reads (serialized)."""
+    tau = np.arange(6.0) * (k + 1)
+    record = {"stamp_ns": stamp, "solve_time_s": 1e-3, "iterations": 3, "fallback": False, "restarted": False,
+              REFERENCE_STAMP_KEY: stamp, REFERENCE_KEY: reference_text(y_ref)}
+    messages = [("/auv/odom", odometry_data(eta, np.zeros(6), stamp)), ("/auv/wrench_applied", wrench_data(tau, stamp)),
+                ("/diagnostics", diagnostic_array_data(stamp, [(b"\x00", "/mpc", "solved", "auv", record)]))]
+    return messages + ([("/auv/reference", reference_data(y_ref, stamp))] if with_reference else [])
+
+
+def test_a_reference_the_launcher_missed_is_taken_from_the_mpcs_record_of_its_solve():
+    """A guidance killed while it published a reference can reach the MPC and not the launcher (DDS
+    delivers to each reader apart; a dead writer repairs nothing): the sample is then logged with
+    the reference the MPC solved for, exactly, not counted missing."""
+    waypoints = np.array([[10.0, 0.0, 2.0], [20.0, 5.0, 2.0]])
+    progress = MissionProgress(stamp=0, active=0, complete=False, names=("A", "B"), waypoints_enu=ned_to_enu(waypoints),
+                               reached=(), leg_start=np.zeros(3), leg_end=ned_to_enu(waypoints[0]))
+    run = RunAssembler()
+    run.add("/auv/mission_status", serialize_message(mission_status_msg("/guidance", "active", progress)))
+    etas = [np.array([0.1 * k, 0.0, 2.0, 0.0, 0.01 * k, 0.3]) for k in range(3)]
+    y_refs = [np.array([5.0 + k / 3, 0.2, 2.0, 0.0, -0.1, 0.3 + 1e-17 * k]) for k in range(3)]
+    for k in range(3):
+        for topic, data in _sample_messages(k, sample_ns(k, 0.1), etas[k], y_refs[k], with_reference=k != 1):
+            run.add(topic, data)
+    log = run.run_log(sample_ns(2, 0.1), 0.1, np.full(6, 1e4), 1.0)
+    assert log.faults.as_dict().get("missing_samples", {}).get("count", 0) == 0
+    expected = [reference_as_published(y) for y in y_refs]     # what a PoseStamped in map carries
+    assert [r.tobytes() for r in log.reference[:2]] == [expected[0].tobytes(), y_refs[1].tobytes()]
+    run_without = RunAssembler()            # no record naming it either: the sample is missing, and counted
+    run_without.add("/auv/mission_status", serialize_message(mission_status_msg("/guidance", "active", progress)))
+    for k in range(3):
+        for topic, data in _sample_messages(k, sample_ns(k, 0.1), etas[k], y_refs[k], with_reference=k != 1):
+            if topic != "/diagnostics" or k != 1:
+                run_without.add(topic, data)
+    assert run_without.missing_up_to(sample_ns(2, 0.1), 0.1) == 1

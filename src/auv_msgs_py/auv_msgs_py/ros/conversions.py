@@ -244,6 +244,22 @@ def points_from_path(msg):
 
 
 HARDWARE_ID = "auv"
+# The MPC's record of each solve names the reference it solved for (y_ref NED/ZYX, full precision) and
+# that reference's stamp: the run log falls back on it for a sample whose /auv/reference it lacks.
+REFERENCE_KEY, REFERENCE_STAMP_KEY = "y_ref", "reference_stamp_ns"
+
+
+def reference_text(y_ref):
+    """y_ref as a diagnostic value: its six floats, each as repr writes it (exact)."""
+    return " ".join(repr(float(v)) for v in y_ref)
+
+
+def reference_from_text(text):
+    """y_ref back from reference_text; ValueError for anything else."""
+    values = [float(v) for v in text.split()]
+    if len(values) != 6:
+        raise ValueError(f"a reference has 6 values, got {len(values)}")
+    return np.array(values)
 
 
 def value_text(value):

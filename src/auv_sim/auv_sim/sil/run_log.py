@@ -15,7 +15,16 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 
 from auv_msgs_py.core.frames import enu_to_ned
-from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, BadMessage, mission_progress_from_values, sample_ns
+from auv_msgs_py.ros.conversions import (
+    DROP_PREFIX,
+    FIRST_DROP_KEY,
+    REFERENCE_KEY,
+    REFERENCE_STAMP_KEY,
+    BadMessage,
+    mission_progress_from_values,
+    reference_from_text,
+    sample_ns,
+)
 from auv_msgs_py.ros.topics import (
     DIAGNOSTICS,
     DISTURBANCE,
@@ -82,6 +91,7 @@ class RunAssembler:
 
     def __init__(self):
         self.states, self.applied, self.disturbance, self.references, self.solver = {}, {}, {}, {}, {}
+        self.solved_references = {}     # stamp -> the reference the MPC solved that sample for (its record)
         self.truth = {}                 # /auv/ground_truth by stamp: with navigation errors, the log's state
         self.progress = []              # MissionProgress, in stamp order
         self.faults = []                # (stamp, node, message) of every ERROR on /diagnostics
@@ -134,6 +144,8 @@ class RunAssembler:
                     self.solver.setdefault(stamp, (float(values["solve_time_s"]), entry.message,
                                                    int(values["iterations"]), values.get("fallback") == "True",
                                                    values.get("restarted") == "True"))
+                    if values.get(REFERENCE_STAMP_KEY) == str(stamp) and REFERENCE_KEY in values:
+                        self.solved_references.setdefault(stamp, reference_from_text(values[REFERENCE_KEY]))
                 drops = {tuple(key[len(DROP_PREFIX):].split(" | ", 1)): int(value)
                          for key, value in values.items() if key.startswith(DROP_PREFIX) and " | " in key}
                 first = int(values[FIRST_DROP_KEY]) if values.get(FIRST_DROP_KEY) else stamp
@@ -174,8 +186,14 @@ class RunAssembler:
         return min(stamps) if stamps else None
 
     def _missing(self, stamp, final):
-        return (stamp not in self.states or stamp not in self.references
+        return (stamp not in self.states or self._reference(stamp) is None
                 or not final and (stamp not in self.applied or stamp not in self.solver))
+
+    def _reference(self, stamp):
+        """The sample's reference: as guidance published it, else as the MPC's record of its solve
+        names it (a guidance killed mid-publish may reach the MPC and not the launcher)."""
+        reference = self.references.get(stamp)
+        return self.solved_references.get(stamp) if reference is None else reference
 
     def missing_up_to(self, stop, sample_time):
         """How many samples up to `stop` lack their odometry, reference, wrench or solver record."""
@@ -213,7 +231,7 @@ class RunAssembler:
             log.time.append(stamp * 1e-9)
             log.eta.append(eta)
             log.nu.append(nu)
-            log.reference.append(self.references[stamp])
+            log.reference.append(self._reference(stamp))
             log.active.append(progress.active)
             log.leg_start.append(enu_to_ned(progress.leg_start))
             log.leg_end.append(enu_to_ned(progress.leg_end))
