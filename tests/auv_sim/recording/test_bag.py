@@ -310,3 +310,35 @@ def test_recorder_stopped_by_a_signal_finalizes_the_bag(tmp_path, domain_id, sho
     assert complete and len(messages) > 100
     with AnyReader([directory]) as reader:
         assert sum(c.msgcount for c in reader.connections) == len(messages)
+
+
+def test_an_unreadable_clock_is_recorded_and_moves_no_time(tmp_path, domain_id):
+    """A /clock message that is not plain CDR (here an XCDR2 header) is kept in the bag, logged at
+    the time the readable ones gave, and the recorder goes on: it neither raises nor jumps."""
+    from auv_msgs_py.ros.wire import clock_data
+    from auv_sim.recording.recorder import Recorder
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    executor = SingleThreadedExecutor(context=context)
+    bag = BagWriter(tmp_path / "clock")
+    recorder = Recorder(bag, ["/clock"], context=context)
+    node = Node("clock_publisher", context=context)
+    clock = node.create_publisher(Clock, "/clock", STREAM_QOS)
+    sent = [clock_data(5_000_000_000), b"\x00\x07\x00\x00" + bytes(8), clock_data(7_000_000_000)]
+    try:
+        for each in (recorder, node):
+            executor.add_node(each)
+        assert spin(executor, lambda: clock.get_subscription_count() > 0, 30.0)
+        for count, data in enumerate(sent, start=1):
+            clock.publish(data)
+            assert spin(executor, lambda count=count: bag.count("/clock") >= count, 30.0)
+    finally:
+        recorder.close()
+        for each in (recorder, node):
+            each.destroy_node()
+        executor.shutdown()
+        rclpy.shutdown(context=context)
+    messages, complete = read_messages(bag_file(bag.directory))
+    assert complete and recorder.failure is None
+    assert [(m.data, m.log_time) for m in messages] == [(sent[0], 5_000_000_000), (sent[1], 5_000_000_000),
+                                                          (sent[2], 7_000_000_000)]
