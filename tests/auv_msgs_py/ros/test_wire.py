@@ -225,6 +225,19 @@ def test_strings_are_read_as_fast_cdr_reads_them():
     assert [entry.name for entry in wire.read_diagnostic_array(empty)[1]] == [""]
 
 
+def test_a_status_of_empty_strings_is_read_as_rclpy_reads_it():
+    """Zero-length strings (which Fast CDR reads as empty) make the smallest statuses: no count check
+    may refuse them."""
+    data = b"\x00\x01\x00\x00" + b"\x01\x00\x00\x00" + bytes(12) + struct.pack("<I", 3) + bytes(24)
+    expected = deserialize_message(data, DiagnosticStatus)
+    assert [(kv.key, kv.value) for kv in expected.values] == [("", "")] * 3
+    read = wire.read_diagnostic_status(data)
+    assert (read.level, read.name, read.message, read.hardware_id, read.values) == (b"\x01", "", "", "", {"": ""})
+    array = b"\x00\x01\x00\x00" + bytes(8) + bytes(4) + struct.pack("<I", 2) + (b"\x00" + bytes(3) + bytes(16)) * 2
+    assert len(deserialize_message(array, DiagnosticArray).status) == 2
+    assert len(wire.read_diagnostic_array(array)[1]) == 2
+
+
 SAMPLE_ARRAY = DiagnosticArray(status=[status("/mpc", b"\x01", "solved", {"solve_time_s": 1.5e-4, "b": "x"}),
                                        status("/plant", b"\x02", "", {})])
 MUTATED = {      # message type, reader, the old path (rclpy's object and the conversions), bytes to mutate

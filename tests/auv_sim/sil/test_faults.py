@@ -96,13 +96,14 @@ def test_drop_counts_of_a_respawned_node_add_up_and_stop_at_the_runs_end():
     {"solve_time_s": "0.1"},                                                # a solver record without its iterations
     {"drop /auv/odom | x": "1", "dropped.first_stamp_ns": "soon"},          # a first stamp that is no number
     {"drop /auv/odom | x": "many"},
+    {"solve_time_s": "0.1", "iterations": "3", "reference_stamp_ns": "5", "y_ref": "1.0 2.0"},   # a short y_ref
 ])
 def test_diagnostics_of_another_kind_are_passed_over_not_raised(values):
     """Somebody else's /diagnostics with our keys but not our values: the assembler (the launcher's
-    monitor, the report) skips the entry instead of failing on it."""
+    monitor, the report) skips the whole entry (none of it taken) instead of failing on it."""
     run = RunAssembler()
     run.add("/diagnostics", diagnostic_array_data(5, [(b"\x00", "/other", "m", "hw", values)]))
-    assert run.solver == {} and run.drop_reports == []
+    assert run.solver == {} and run.solved_references == {} and run.drop_reports == []
 
 
 def _sample_messages(k, stamp, eta, y_ref, with_reference=True):

@@ -18,8 +18,8 @@ def beyond(values, limit):
     """True when any of `values` (floats) is non-finite or its magnitude exceeds `limit`.
 
     On Python floats: the plant asks this every sample, and for three values numpy's
-    reductions cost several times more (a NaN fails `abs(v) <= limit` as it should)."""
-    return not all(abs(v) <= limit for v in values)
+    reductions cost several times more."""
+    return not all(abs(v) <= limit and math.isfinite(v) for v in values)
 
 
 def state_out_of_bounds(eta, nu):

@@ -180,7 +180,7 @@ def _status(reader):
     level, name, message = reader.octet(), reader.string("name"), reader.string("message")
     hardware_id = reader.string("hardware_id")
     values = {}
-    for _ in range(reader.count("values", 10)):         # a KeyValue: two strings of at least 5 bytes
+    for _ in range(reader.count("values", 8)):          # a KeyValue: two strings, at least their lengths
         key = reader.string("values.key")
         values[key] = reader.string("values.value")
     return Status(level, name, message, hardware_id, values)
@@ -196,7 +196,8 @@ def read_diagnostic_array(data):
     def parse(reader):
         stamp = reader.stamp_ns()
         reader.string("header.frame_id")
-        return stamp, [_status(reader) for _ in range(reader.count("status", 20))]     # 20: a status's least size
+        # 17: a status's least size (a byte, three empty strings' lengths, an empty sequence's count)
+        return stamp, [_status(reader) for _ in range(reader.count("status", 17))]
     return _read(data, parse)
 
 

@@ -111,7 +111,7 @@ def pubsub_floor(domain_id, round_trips=2000, hops=(0, 1, 2)):
     real-time factor no lockstep graph on this machine can exceed. With every hop here it
     is the in-process graph's floor; with one hop per process (pubsub_floor_processes), the
     node processes'. Hop 0 times the trips and returns them; a process without hop 0
-    forwards until it is stopped.
+    forwards until it is stopped or its parent is gone (it returns None then).
     """
     import rclpy
     from rclpy.experimental import EventsExecutor
@@ -141,8 +141,10 @@ def pubsub_floor(domain_id, round_trips=2000, hops=(0, 1, 2)):
             node.create_subscription(Empty, f"/floor/hop_{(i - 1) % 3}", forward(i), INPUT_QOS)
             executor.add_node(node)
         if 0 not in hops:
-            while True:                 # until the caller stops this process
+            parent = os.getppid()
+            while os.getppid() == parent:     # until the caller stops this process, or is gone itself
                 executor.spin_once(timeout_sec=1.0)
+            return None
         # Every hop's writer and reader discovered (seen from here), then a moment for their matching.
         deadline, look = time.monotonic() + 30.0, nodes[0]
         while any(look.count_publishers(f"/floor/hop_{i}") < 1 or look.count_subscribers(f"/floor/hop_{i}") < 1
@@ -154,8 +156,13 @@ def pubsub_floor(domain_id, round_trips=2000, hops=(0, 1, 2)):
         while time.monotonic() < settle:
             executor.spin_once(timeout_sec=0.05)
         publishers[0].publish(Empty())
-        while len(stamps) <= round_trips and time.monotonic() < deadline + 600.0:
+        heard, since = 0, time.monotonic()
+        while len(stamps) <= round_trips:
             executor.spin_once(timeout_sec=1.0)
+            if len(stamps) != heard:
+                heard, since = len(stamps), time.monotonic()
+            elif time.monotonic() - since > 10.0:       # a hop is gone (a hop process died): no trip comes back
+                raise RuntimeError(f"floor benchmark: no round trip for 10 s after {len(stamps)} of them")
         trips = np.diff(stamps)
         return {**percentiles(trips), "mean_ms": float(1e3 * np.mean(trips)),
                 "real_time_factor_bound": float(0.1 / np.mean(trips))}
@@ -179,8 +186,12 @@ def pubsub_floor_processes(domain_id, round_trips=2000):
         return pubsub_floor(domain_id, round_trips, hops=(0,))
     finally:
         for hop in hops:
-            hop.kill()
-            hop.wait()
+            hop.terminate()
+            try:
+                hop.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                hop.kill()
+                hop.wait()
 
 
 def cvxpy_baseline(vehicle, params, states, check_states=60):

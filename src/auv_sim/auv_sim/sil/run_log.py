@@ -140,17 +140,20 @@ class RunAssembler:
         for entry in statuses:
             values = entry.values
             try:
-                if "solve_time_s" in values:
-                    self.solver.setdefault(stamp, (float(values["solve_time_s"]), entry.message,
-                                                   int(values["iterations"]), values.get("fallback") == "True",
-                                                   values.get("restarted") == "True"))
-                    if values.get(REFERENCE_STAMP_KEY) == str(stamp) and REFERENCE_KEY in values:
-                        self.solved_references.setdefault(stamp, reference_from_text(values[REFERENCE_KEY]))
+                solve = None if "solve_time_s" not in values else (
+                    float(values["solve_time_s"]), entry.message, int(values["iterations"]),
+                    values.get("fallback") == "True", values.get("restarted") == "True")
+                solved_for = (reference_from_text(values[REFERENCE_KEY]) if solve and REFERENCE_KEY in values
+                              and values.get(REFERENCE_STAMP_KEY) == str(stamp) else None)
                 drops = {tuple(key[len(DROP_PREFIX):].split(" | ", 1)): int(value)
                          for key, value in values.items() if key.startswith(DROP_PREFIX) and " | " in key}
                 first = int(values[FIRST_DROP_KEY]) if values.get(FIRST_DROP_KEY) else stamp
             except (ValueError, KeyError):
-                continue                # not one of this project's records
+                continue                # not one of this project's records: nothing of it is taken
+            if solve:
+                self.solver.setdefault(stamp, solve)
+            if solved_for is not None:
+                self.solved_references.setdefault(stamp, solved_for)
             if drops:
                 self.drop_reports.append((stamp, entry.name, drops, first))
             kind = values.get("fault")
