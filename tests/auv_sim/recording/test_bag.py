@@ -1,5 +1,6 @@
 """Recording: rosbag2-compatible MCAP bags, read back by an independent library."""
 
+import contextlib
 import json
 import os
 import signal
@@ -46,21 +47,35 @@ def spin(executor, done, timeout):
     return done()
 
 
-@pytest.fixture(scope="module")
-def published_bag(tmp_path_factory, domain_ids):
-    """A recorder's bag of COUNT messages on each of three topics and one latched Path."""
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=next(domain_ids))
-    executor = SingleThreadedExecutor(context=context)
-    bag = BagWriter(tmp_path_factory.mktemp("bags") / "published", chunk_size=4096)
+@contextlib.contextmanager
+def recorder_and_publisher(bag, topics, domain_id, name):
+    """A Recorder of `topics` into `bag` and a node `name` to publish from, on one executor in a
+    context of their own; yields (executor, recorder, node) and tears them down in order."""
     from auv_sim.recording.recorder import Recorder
-    recorder = Recorder(bag, [*PUBLISHED, LATCHED], context=context)
-    node = Node("publisher", context=context)
-    publishers = {topic: node.create_publisher(cls, topic, STREAM_QOS) for topic, cls in PUBLISHED.items()}
-    node.create_publisher(PathMsg, LATCHED, LATCHED_QOS).publish(path_msg([(1.0, 2.0, -3.0), (4.0, 5.0, -6.0)], 7))
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    executor = SingleThreadedExecutor(context=context)
+    recorder = Recorder(bag, topics, context=context)
+    node = Node(name, context=context)
     try:
         for each in (recorder, node):
             executor.add_node(each)
+        yield executor, recorder, node
+    finally:
+        recorder.close()
+        for each in (recorder, node):
+            each.destroy_node()
+        executor.shutdown()
+        rclpy.shutdown(context=context)
+
+
+@pytest.fixture(scope="module")
+def published_bag(tmp_path_factory, domain_ids):
+    """A recorder's bag of COUNT messages on each of three topics and one latched Path."""
+    bag = BagWriter(tmp_path_factory.mktemp("bags") / "published", chunk_size=4096)
+    with recorder_and_publisher(bag, [*PUBLISHED, LATCHED], next(domain_ids), "publisher") as (executor, _, node):
+        publishers = {topic: node.create_publisher(cls, topic, STREAM_QOS) for topic, cls in PUBLISHED.items()}
+        node.create_publisher(PathMsg, LATCHED, LATCHED_QOS).publish(path_msg([(1.0, 2.0, -3.0), (4.0, 5.0, -6.0)], 7))
         assert spin(executor, lambda: all(p.get_subscription_count() for p in publishers.values()), 30.0)
         for i in range(COUNT):
             stamp = i * 100_000_000
@@ -72,12 +87,6 @@ def published_bag(tmp_path_factory, domain_ids):
             executor.spin_once(timeout_sec=0.0)
         assert spin(executor, lambda: all(bag.count(t) == COUNT for t in PUBLISHED) and bag.count(LATCHED) == 1,
                     30.0)
-    finally:
-        recorder.close()
-        for each in (recorder, node):
-            each.destroy_node()
-        executor.shutdown()
-        rclpy.shutdown(context=context)
     return bag.directory
 
 
@@ -316,28 +325,14 @@ def test_an_unreadable_clock_is_recorded_and_moves_no_time(tmp_path, domain_id):
     """A /clock message that is not plain CDR (here an XCDR2 header) is kept in the bag, logged at
     the time the readable ones gave, and the recorder goes on: it neither raises nor jumps."""
     from auv_msgs_py.ros.wire import clock_data
-    from auv_sim.recording.recorder import Recorder
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    executor = SingleThreadedExecutor(context=context)
     bag = BagWriter(tmp_path / "clock")
-    recorder = Recorder(bag, ["/clock"], context=context)
-    node = Node("clock_publisher", context=context)
-    clock = node.create_publisher(Clock, "/clock", STREAM_QOS)
     sent = [clock_data(5_000_000_000), b"\x00\x07\x00\x00" + bytes(8), clock_data(7_000_000_000)]
-    try:
-        for each in (recorder, node):
-            executor.add_node(each)
+    with recorder_and_publisher(bag, ["/clock"], domain_id, "clock_publisher") as (executor, recorder, node):
+        clock = node.create_publisher(Clock, "/clock", STREAM_QOS)
         assert spin(executor, lambda: clock.get_subscription_count() > 0, 30.0)
         for count, data in enumerate(sent, start=1):
             clock.publish(data)
             assert spin(executor, lambda count=count: bag.count("/clock") >= count, 30.0)
-    finally:
-        recorder.close()
-        for each in (recorder, node):
-            each.destroy_node()
-        executor.shutdown()
-        rclpy.shutdown(context=context)
     messages, complete = read_messages(bag_file(bag.directory))
     assert complete and recorder.failure is None
     assert [(m.data, m.log_time) for m in messages] == [(sent[0], 5_000_000_000), (sent[1], 5_000_000_000),
