@@ -123,17 +123,18 @@ class PlantNode(Node):
 
     def _publish_state(self):
         # Serialized here, not built as message objects (auv_msgs_py.ros.wire): the plant's share of the loop.
-        self._clock.publish(clock_data(self.stamp))
+        stamp = self.stamp
+        self._clock.publish(clock_data(stamp))
         if self._sensor is None:
-            self._odom.publish(odometry_data(self._plant.eta, self._plant.nu, self.stamp))
+            self._odom.publish(odometry_data(self._plant.eta, self._plant.nu, stamp))
         else:
-            if self._measured is None or self._measured[0] != self.stamp:      # once per sample, not per re-send
+            if self._measured is None or self._measured[0] != stamp:      # once per sample, not per re-send
                 # What the plain loop measures: the true state after its trip through odometry's frames.
                 measured = self._sensor.measure(*as_measured(self._plant.eta, self._plant.nu))
-                self._measured = (self.stamp, odometry_data(*measured, self.stamp, *self._variances))
+                self._measured = (stamp, odometry_data(*measured, stamp, *self._variances))
             self._odom.publish(self._measured[1])
-            self._truth.publish(odometry_data(self._plant.eta, self._plant.nu, self.stamp))
-        if self._trail.add(self._k, self._plant.eta, self.stamp):
+            self._truth.publish(odometry_data(self._plant.eta, self._plant.nu, stamp))
+        if self._trail.add(self._k, self._plant.eta, stamp):
             self._path.publish(self._trail.data)
         self._last_sent = time.monotonic()
 

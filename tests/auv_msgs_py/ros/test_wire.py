@@ -94,9 +94,9 @@ def test_diagnostics_are_written_as_rclpy_writes_them(nanoseconds, level, name, 
 
 
 def outcome(read, data):
-    """What a reader makes of `data`: its result, or the (field, reason) it refused it for."""
+    """What a reader makes of `data`: ("read", its result), or ("refused", field, reason)."""
     try:
-        return read(data)
+        return ("read", read(data))
     except BadMessage as error:
         return ("refused", error.field, error.reason)
 
@@ -113,8 +113,10 @@ def assert_same(read, convert, msg):
     except BadMessage as error:
         assert ours == ("refused", error.field, error.reason)
         return
-    assert ours[0] == time_stamp(msg)
-    for mine, reference in zip(ours[1:], theirs if isinstance(theirs, tuple) else (theirs,)):
+    assert ours[0] == "read"
+    read_stamp, *mine_values = ours[1]
+    assert read_stamp == time_stamp(msg)
+    for mine, reference in zip(mine_values, theirs if isinstance(theirs, tuple) else (theirs,)):
         assert np.asarray(mine).tobytes() == np.asarray(reference).tobytes()
 
 
@@ -186,14 +188,14 @@ def test_big_endian_messages_are_read_too():
     assert swapped != data
     stamp_ns, tau = wire.read_wrench(swapped)
     assert stamp_ns == 1_500_000_000 and tau.tobytes() == wire.read_wrench(data)[1].tobytes()
-    assert wire.read_clock(b"\x00\x00\x00\x00" + struct.pack(">iI", -2, 5)) == -1_999_999_995
+    assert wire.read_stamp(b"\x00\x00\x00\x00" + struct.pack(">iI", -2, 5)) == -1_999_999_995
 
 
 @pytest.mark.parametrize("read, data", [
     (wire.read_odometry, wire.odometry_data(np.zeros(6), np.zeros(6), 5)),
     (wire.read_reference, wire.reference_data(np.zeros(6), 5)),
     (wire.read_wrench, wire.wrench_data(np.zeros(6), 5)),
-    (wire.read_clock, wire.clock_data(5)),
+    (wire.read_stamp, wire.clock_data(5)),
     (wire.read_diagnostic_array, wire.diagnostic_array_data(5, [(b"\x01", "/mpc", "m", "auv", {"k": 1.0})] * 2)),
 ], ids=["odometry", "reference", "wrench", "clock", "diagnostics"])
 def test_malformed_bytes_are_refused_as_bad_messages(read, data):
@@ -247,7 +249,7 @@ MUTATED = {      # message type, reader, the old path (rclpy's object and the co
                   wire.reference_data(np.array([1.0, 2.0, 3.0, 0.0, 0.2, 0.3]), 7)),
     "wrench": (WrenchStamped, wire.read_wrench, lambda m: (time_stamp(m), wrench_from_msg(m)),
                wire.wrench_data(np.ones(6), 7)),
-    "clock": (Clock, wire.read_clock, lambda m: m.clock.sec * 1_000_000_000 + m.clock.nanosec, wire.clock_data(5)),
+    "clock": (Clock, wire.read_stamp, lambda m: m.clock.sec * 1_000_000_000 + m.clock.nanosec, wire.clock_data(5)),
     "diagnostics": (DiagnosticArray, wire.read_diagnostic_array,
                     lambda m: (time_stamp(m), [wire.Status(s.level, s.name, s.message, s.hardware_id,
                                                            {kv.key: kv.value for kv in s.values}) for s in m.status]),
@@ -276,14 +278,9 @@ def test_corrupted_bytes_are_read_as_rclpy_reads_them_or_refused(name, changes):
     for position, value in changes:
         data[position % len(data) if position % len(data) >= 4 else 4] = value
     data = bytes(data)
+    mine = outcome(read, data)
     try:
-        mine = ("read", read(data))
-    except BadMessage as error:
-        mine = ("refused", error.field, error.reason)
-    try:
-        theirs = ("read", convert(deserialize_message(data, cls)))
-    except BadMessage as error:
-        theirs = ("refused", error.field, error.reason)
+        theirs = outcome(convert, deserialize_message(data, cls))
     except Exception:                       # rclpy cannot read it at all: refusing it is all one can do
         assert mine[0] == "refused"
         return

@@ -56,8 +56,15 @@ class BadMessage(ValueError):
 MAX_MISSION_WAYPOINTS = 1000
 
 
+def stamp_parts(nanoseconds):
+    """(sec, nanosec) of a time in integer nanoseconds, as builtin_interfaces/Time holds it
+    (nanosec in [0, 1e9), also before 0)."""
+    return int(nanoseconds // 1_000_000_000), int(nanoseconds % 1_000_000_000)
+
+
 def time_msg(nanoseconds):
-    return Time(sec=int(nanoseconds // 1_000_000_000), nanosec=int(nanoseconds % 1_000_000_000))
+    sec, nanosec = stamp_parts(nanoseconds)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def stamp_ns(stamp):

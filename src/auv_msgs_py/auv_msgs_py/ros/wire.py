@@ -39,7 +39,14 @@ from auv_msgs_py.core.frames import (
     ned_to_enu,
     state_to_enu_flu,
 )
-from auv_msgs_py.ros.conversions import BadMessage, odometry_state, reference_state, value_text, wrench_state
+from auv_msgs_py.ros.conversions import (
+    BadMessage,
+    odometry_state,
+    reference_state,
+    stamp_parts,
+    value_text,
+    wrench_state,
+)
 
 _ENCAPSULATION_LE = b"\x00\x01\x00\x00"
 _ORIGIN = 4                              # alignment counts from the end of the encapsulation header
@@ -155,14 +162,20 @@ def read_wrench(data):
     return stamp, wrench_state(frame_id, wrench[:3], wrench[3:])
 
 
-def read_clock(data):
-    """The time [ns] a serialized rosgraph_msgs/Clock carries."""
+def read_stamp(data):
+    """The time [ns] a serialized message begins with: a rosgraph_msgs/Clock's, or the header
+    stamp of any message that begins with a std_msgs/Header."""
     return _read(data, _Reader.stamp_ns)
 
 
-def read_header_stamp(data):
-    """The header stamp [ns] of any serialized message that begins with a std_msgs/Header."""
-    return _read(data, _Reader.stamp_ns)
+def later_clock(previous, data):
+    """The later of `previous` [ns] and the time a serialized /clock message carries; `previous`
+    when the message is unreadable (it moves no time: the recorder and the live view keep it all
+    the same, logged at the time the readable ones gave)."""
+    try:
+        return max(previous, read_stamp(data))
+    except BadMessage:
+        return previous
 
 
 @dataclass(frozen=True)
@@ -214,7 +227,7 @@ class _Writer:
 
     def stamp(self, nanoseconds):
         self._align(4)
-        self._buffer += _WRITE["time"].pack(int(nanoseconds // 1_000_000_000), int(nanoseconds % 1_000_000_000))
+        self._buffer += _WRITE["time"].pack(*stamp_parts(nanoseconds))
 
     def uint32(self, value):
         self._align(4)
@@ -314,7 +327,7 @@ class PathWriter:
     def data(self, stamp):
         """The Path so far, its header stamped `stamp` [ns]."""
         buffer = bytearray(self._writer._buffer)
-        _WRITE["time"].pack_into(buffer, _ORIGIN, int(stamp // 1_000_000_000), int(stamp % 1_000_000_000))
+        _WRITE["time"].pack_into(buffer, _ORIGIN, *stamp_parts(stamp))
         _WRITE["uint32"].pack_into(buffer, self._count_at, self.count)
         return bytes(buffer)
 

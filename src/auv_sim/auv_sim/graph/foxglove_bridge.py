@@ -20,10 +20,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from auv_msgs_py.core.params import ConfigError
-from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.qos import RECORD_LATCHED_QOS, RECORD_QOS
 from auv_msgs_py.ros.topics import CLOCK, LATCHED_TOPICS, TOPIC_TYPES, type_name
-from auv_msgs_py.ros.wire import read_clock
+from auv_msgs_py.ros.wire import later_clock
 from auv_sim.recording.bag import message_definition
 
 DEFAULT_HOST, DEFAULT_PORT = "127.0.0.1", 8765
@@ -105,8 +104,5 @@ class FoxgloveBridge(Node):
 
     def _forward(self, topic, data):
         if topic == CLOCK:          # logged at the time it carries, as the recorder logs it
-            try:
-                self._sim_time = max(self._sim_time, read_clock(data))
-            except BadMessage:
-                pass                # an unreadable /clock moves no time; it is passed on all the same
+            self._sim_time = later_clock(self._sim_time, data)
         self.server.log(topic, data, self._sim_time)

@@ -11,7 +11,7 @@ from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.node_support import Diagnostics, StampGate
 from auv_msgs_py.ros.qos import RECORD_QOS
 from auv_msgs_py.ros.topics import DIAGNOSTICS, ODOM, TOPIC_TYPES
-from auv_msgs_py.ros.wire import read_header_stamp
+from auv_msgs_py.ros.wire import read_stamp
 from auv_sim.sil.run_log import RunAssembler
 
 
@@ -38,7 +38,7 @@ class Monitor(RunAssembler, Node):
 
     def _from_the_future(self, data):
         try:
-            stamp = read_header_stamp(data)
+            stamp = read_stamp(data)
         except BadMessage:
             return False                # unusable anyway: the assembler skips it
         return stamp > self.get_clock().now().nanoseconds + StampGate.FUTURE_TOLERANCE_NS

@@ -14,11 +14,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 
-from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.node_support import Diagnostics
 from auv_msgs_py.ros.qos import INPUT_QOS, RECORD_LATCHED_QOS, RECORD_QOS
 from auv_msgs_py.ros.topics import CLOCK, LATCHED_TOPICS, TOPIC_TYPES, WAYPOINTS, message_class, type_name
-from auv_msgs_py.ros.wire import read_clock
+from auv_msgs_py.ros.wire import later_clock
 from auv_sim.recording.bag import BagWriter
 
 DISCOVERY_PERIOD_S = 0.5
@@ -65,10 +64,7 @@ class Recorder(Node):
 
     def _write(self, topic, data):
         if topic == CLOCK:
-            try:
-                self._clock_taken = max(self._clock_taken, read_clock(data))
-            except BadMessage:
-                pass                    # an unreadable /clock moves no time; it is kept all the same
+            self._clock_taken = later_clock(self._clock_taken, data)
         now = self._clock_taken if CLOCK in self._subscribed else self.get_clock().now().nanoseconds
         self._last_log_time = max(self._last_log_time, now)
         for listener in self.listeners:

@@ -247,8 +247,7 @@ class RunAssembler:
                 log.iterations.append(iterations)
                 log.faults.add("solver_fallbacks", stamp * 1e-9, int(fallback))
                 log.faults.add("solver_restarts", stamp * 1e-9, int(restarted))
-        self._add_events(log.faults, stop)
-        self._add_drops(log.faults, stop)
+        self._add_reported(log.faults, stop)
         final = [p for p in self.progress if p.stamp <= stop][-1]
         log.reached = [(index, stamp * 1e-9) for index, stamp in final.reached]
         log.complete = final.complete
@@ -258,10 +257,13 @@ class RunAssembler:
         """The faults reported up to the stamp `stop` (all, when None): events and dropped
         messages, for a run that ended before it had a RunLog to count its samples in."""
         faults = Faults()
-        stop = math.inf if stop is None else stop
+        self._add_reported(faults, math.inf if stop is None else stop)
+        return faults
+
+    def _add_reported(self, faults, stop):
+        """What the nodes reported up to `stop`: the fault events and the dropped messages."""
         self._add_events(faults, stop)
         self._add_drops(faults, stop)
-        return faults
 
     def _add_events(self, faults, stop):
         for (kind, _node, stamp, _detail), values in self.fault_events.items():
