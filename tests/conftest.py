@@ -5,14 +5,17 @@ import os
 import pytest
 from hypothesis import settings
 
+from auv_msgs_py.ros.dds import use_sil_dds
+
 # CI explores the same examples every run; local runs keep exploring new ones.
 settings.register_profile("ci", derandomize=True, deadline=None)
 settings.register_profile("dev", deadline=None)
 settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 # Every ROS process started by the tests inherits this: shared-memory transport only,
-# so no DDS packet leaves this process tree.
+# so no DDS packet leaves this process tree, and the graph's Fast DDS profile (auv_msgs_py.ros.dds).
 os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "SHM"
+use_sil_dds()
 
 
 @pytest.fixture(scope="session")

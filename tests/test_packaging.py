@@ -135,6 +135,8 @@ class _LaunchFile:
             return str(self.install / node.args[0].value / "share" / node.args[0].value)
         if function == "FindPackagePrefix":
             return str(self.install / node.args[0].value)
+        if function == "EnvironmentVariable":      # as when the variable is not set
+            return self.resolve(self.keyword(node, "default_value"), values)
         if function == "PathJoinSubstitution":
             return os.path.join(*(self.resolve(item, values) for item in node.args[0].elts))
         raise AssertionError(f"the test cannot resolve {ast.dump(node)}")
@@ -166,3 +168,9 @@ def test_launch_file_is_installed_and_names_only_what_the_install_holds(workspac
     command = launch.keyword(recorder, "cmd").elts
     assert Path(launch.resolve(command[0], {})).is_file()
     assert [launch.resolve(c, {}) for c in command[1:3]] == ["record", "--bag"]
+    # The nodes get the graph's Fast DDS profile as colcon installed it, unless the user names theirs.
+    (profile,) = launch.calls("SetEnvironmentVariable")
+    assert profile.args[0].value == "FASTRTPS_DEFAULT_PROFILES_FILE"
+    assert launch.resolve(profile.args[1], {}) == str(install / "auv_msgs_py" / "share" / "auv_msgs_py" / "config"
+                                                        / "fastdds.xml")
+    assert Path(launch.resolve(profile.args[1], {})).is_file()

@@ -11,11 +11,13 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        # The parameter files this package owns: found through the ament index after a colcon
-        # install, and as package data (importlib.resources) after a pip install.
-        ("share/" + package_name + "/config", glob(package_name + "/config/*.yaml")),
+        # The parameter files this package owns, and the Fast DDS profile of the graph's processes
+        # (auv_msgs_py.ros.dds): found through the ament index after a colcon install, and as
+        # package data (importlib.resources) after a pip install.
+        ("share/" + package_name + "/config",
+         glob(package_name + "/config/*.yaml") + glob(package_name + "/config/*.xml")),
     ],
-    package_data={package_name: ["config/*.yaml"]},
+    package_data={package_name: ["config/*.yaml", "config/*.xml"]},
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="AUV minimax MPC maintainers",

@@ -23,7 +23,6 @@ campaign: 3 an audited row differed, 130 interrupted (finished batches kept).
 import argparse
 import json
 import math
-import os
 import signal
 import sys
 import time
@@ -32,6 +31,7 @@ from pathlib import Path
 from auv_guidance.core.los import parse_length
 from auv_msgs_py.core.params import ConfigError, deep_merge
 from auv_msgs_py.core.vehicle import Vehicle
+from auv_msgs_py.ros.dds import use_sil_dds
 from auv_sim.sil.metrics import Faults, failure_reason, metrics_from_log
 from auv_sim.sil.overrides import nest, parse_set_option
 from auv_sim.sil.scenario import load_scenario
@@ -454,8 +454,8 @@ def _echo(args):
 
 
 def main(argv=None):
-    # A SIL tool keeps DDS on this machine unless told otherwise (set the variable to override).
-    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "SHM")
+    # A SIL tool keeps DDS on this machine unless told otherwise (set the variables to override).
+    use_sil_dds()
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)

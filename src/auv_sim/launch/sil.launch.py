@@ -5,16 +5,18 @@ The three nodes on the parameter files their packages install (the vehicle from 
 preset from auv_sim), as `auv-sil run --processes` starts them: the plant owns time (it publishes
 /clock, so use_sim_time is false for it) and guidance and the MPC run on that sim time. With
 record:=true, `auv-sil record` writes every topic of the graph to a rosbag2 MCAP bag (log time =
-sim time), and the plant holds t_0 until the recorder listens too. Stop with Ctrl-C.
+sim time), and the plant holds t_0 until the recorder listens too. Fast DDS gets the graph's
+participant profile (auv_msgs_py's config/fastdds.xml: discovery within a quarter of a second, see
+auv_msgs_py.ros.dds) unless FASTRTPS_DEFAULT_PROFILES_FILE names another. Stop with Ctrl-C.
 Written against the standard launch / launch_ros API; not run in this repository's tests (no ROS
 `launch` package is installable from PyPI), which check that it parses and names only files the
 colcon install holds.
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, ExecuteProcess
+from launch.actions import DeclareLaunchArgument, ExecuteProcess, SetEnvironmentVariable
 from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
+from launch.substitutions import EnvironmentVariable, LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackagePrefix, FindPackageShare
@@ -26,6 +28,7 @@ def generate_launch_description():
     record = LaunchConfiguration("record")
     vehicle_file = PathJoinSubstitution([FindPackageShare("auv_msgs_py"), "config", "vehicle.yaml"])
     preset_file = PathJoinSubstitution([FindPackageShare("auv_sim"), "config", [preset, ".yaml"]])
+    dds_profile = PathJoinSubstitution([FindPackageShare("auv_msgs_py"), "config", "fastdds.xml"])
     # Guidance and the MPC subscribe to the odometry; so does the recorder when there is one.
     listeners = ParameterValue(PythonExpression(["3 if '", record, "'.lower() == 'true' else 2"]), value_type=int)
     return LaunchDescription([
@@ -36,6 +39,9 @@ def generate_launch_description():
                               description="record every topic with auv-sil record"),
         DeclareLaunchArgument("bag", default_value=["bags/", preset, "-", seed, "-launch"],
                               description="bag directory to create when record:=true"),
+        # The user's own Fast DDS profile, if they have one; else the graph's.
+        SetEnvironmentVariable("FASTRTPS_DEFAULT_PROFILES_FILE",
+                               EnvironmentVariable("FASTRTPS_DEFAULT_PROFILES_FILE", default_value=dds_profile)),
         Node(package="auv_sim", executable="plant_node", name="plant", output="screen",
              parameters=[vehicle_file, preset_file, {"waves.seed": ParameterValue(seed, value_type=int),
                                                      "sil.min_subscribers": listeners,

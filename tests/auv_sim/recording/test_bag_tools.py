@@ -1,5 +1,6 @@
 """`auv-sil bag info` against the rosbags reader; `auv-sil bag play` into `auv-sil record`, byte for byte;
-the /clock and the odometry of one sample logged at the same sim time."""
+the /clock and the odometry of one sample logged at the same sim time, what the plant applied over a
+sample at the time of the state it led to."""
 
 import os
 import signal
@@ -10,12 +11,13 @@ from collections import defaultdict
 from pathlib import Path
 
 import pytest
+from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 
-from auv_msgs_py.ros.conversions import stamp_ns
+from auv_msgs_py.ros.conversions import sample_ns, stamp_ns
 from auv_sim.cli import main
 from auv_sim.graph.bringup import finish_run_bag, open_run_bag, run_graph
 from auv_sim.recording.bag import bag_file, read_messages
@@ -56,6 +58,19 @@ def test_clock_and_odometry_of_a_sample_share_its_log_time(run_bag):
         assert message.log_time == stamp_ns(deserialize_message(message.data, Clock).clock)
     for message in topics["/auv/odom"]:
         assert message.log_time == stamp_ns(deserialize_message(message.data, Odometry).header.stamp)
+
+
+def test_what_acted_over_a_sample_is_logged_with_the_state_it_led_to(run_bag):
+    """The plant sends the state of t_k+1 before the wrench and wave force it applied over [t_k, t_k+1)
+    (stamped t_k): every one of them is in the bag, logged at t_k+1."""
+    topics = by_topic(run_bag)
+    sample = sample_ns(1, load_scenario("paper").sample_time)
+    odometry = sorted(stamp_ns(deserialize_message(m.data, Odometry).header.stamp) for m in topics["/auv/odom"])
+    for topic in ("/auv/wrench_applied", "/auv/disturbance"):
+        stamps = [stamp_ns(deserialize_message(m.data, WrenchStamped).header.stamp) for m in topics[topic]]
+        assert sorted(set(stamps)) == sorted(set(odometry))[:-1]       # one per step, none lost
+        for message, stamp in zip(topics[topic], stamps):
+            assert message.log_time == stamp + sample
 
 
 @pytest.mark.parametrize("bag", ["run", "docs"])

@@ -8,9 +8,10 @@
 * scaling of the step with the horizon N and the control horizon Nu;
 * the plant's step; the real-time factor and peak memory of the paper mission in the
   plain loop (on each backend), in the ROS graph on one executor, and with the nodes as
-  processes; and the floor under the graph: an empty message round trip over three
-  publisher/subscriber hops (as plant -> guidance -> MPC -> plant) on the graph's executor,
-  in one process and with one hop per process.
+  processes (the whole run's, and the loop's from its first step: a graph's start-up, the
+  node processes' imports and DDS discovery, is given apart); and the floor under the graph:
+  an empty message round trip over three publisher/subscriber hops (as plant -> guidance ->
+  MPC -> plant) on the graph's executor, in one process and with one hop per process.
 Times are wall-clock on this machine, and beside them the CPU time of the timed thread
 (or process), which a machine shared with other work disturbs far less (a preempted step
 shows in its wall time, p99 and max above all, not in its CPU time): compare ratios
@@ -30,6 +31,7 @@ import numpy as np
 
 from auv_mpc.core.minimax import MinimaxMpc
 from auv_msgs_py.core.vehicle import Vehicle
+from auv_msgs_py.ros.dds import dds_environment
 from auv_sim.sil.scenario import load_scenario
 from auv_sim.sil.simulation import simulate
 from auv_sim.simulator.plant import Plant
@@ -180,7 +182,7 @@ pubsub_floor(int(sys.argv[1]), hops=(int(sys.argv[2]),))
 
 def pubsub_floor_processes(domain_id, round_trips=2000):
     """pubsub_floor with each hop in a process of its own: the floor under `--processes`."""
-    env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM")
+    env = dds_environment()
     hops = [subprocess.Popen([sys.executable, "-c", _HOP, str(domain_id), str(i)], env=env) for i in (1, 2)]
     try:
         return pubsub_floor(domain_id, round_trips, hops=(0,))
@@ -235,7 +237,10 @@ else:
     log, _ = run_graph(scenario, processes=(mode == "processes"), domain_id=domain_id)
 cpu = time.process_time() - cpu_started   # this process's threads (DDS included); not the node processes
 rss = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+loop_wall = log.wall_time - log.start_up_s     # from the loop's first step on
 print(json.dumps({"real_time_factor": log.time[-1] / log.wall_time, "complete": log.complete,
+                  "start_up_s": log.start_up_s,
+                  "loop_real_time_factor": (log.time[-1] - log.time[1]) / loop_wall if loop_wall > 0 else None,
                   "sim_s_per_cpu_s": None if mode == "processes" else log.time[-1] / cpu,
                   "peak_rss_mib": rss / 1024}))
 """
@@ -245,7 +250,7 @@ MISSION_MODES = (("plain", "osqp"), ("plain", "daqp"), ("graph", "osqp"), ("grap
 
 def mission_speed(mode, solver, domain_id):
     """Real-time factor and peak resident memory of the paper mission, in a fresh process."""
-    env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM")
+    env = dds_environment()
     done = subprocess.run([sys.executable, "-c", _CHILD, mode, str(domain_id), solver], capture_output=True,
                           text=True, env=env, timeout=900)
     if done.returncode != 0:
@@ -323,10 +328,13 @@ def format_results(results):
     plant = results["plant_step"]
     lines += ["", f"Plant step: {plant['per_sample_us']:.0f} us per 0.1 s sample, {plant['cpu_per_sample_us']:.0f} us "
               f"CPU ({plant['substeps']} RK4 substeps)", "",
-              "| paper mission | real-time factor | sim s per CPU s | peak RSS [MiB] |", "|---|---|---|---|"]
+              "| paper mission | real-time factor (wall) | of which start-up [s] | the loop from its first step "
+              "| sim s per CPU s | peak RSS [MiB] |", "|---|---|---|---|---|---|"]
     for mode, row in results["mission"].items():
         per_cpu = "" if row["sim_s_per_cpu_s"] is None else f"{row['sim_s_per_cpu_s']:.1f}"
-        lines.append(f"| {mode} | {row['real_time_factor']:.1f}x | {per_cpu} | {row['peak_rss_mib']:.0f} |")
+        loop = "" if row["loop_real_time_factor"] is None else f"{row['loop_real_time_factor']:.1f}x"
+        lines.append(f"| {mode} | {row['real_time_factor']:.1f}x | {row['start_up_s']:.2f} | {loop} | {per_cpu} | "
+                     f"{row['peak_rss_mib']:.0f} |")
     for key, where in (("pubsub_floor", "on one EventsExecutor"), ("pubsub_floor_processes",
                                                                    "in three processes (one hop each)")):
         floor = results[key]

@@ -29,6 +29,7 @@ from auv_guidance.guidance_node import GuidanceNode
 from auv_mpc.mpc_node import MpcNode
 from auv_msgs_py.core.frames import ned_to_enu
 from auv_msgs_py.ros.conversions import sample_ns
+from auv_msgs_py.ros.dds import dds_environment, use_sil_dds
 from auv_msgs_py.ros.parameters import default_parameters, flatten, nest
 from auv_sim.graph.foxglove_bridge import FoxgloveBridge
 from auv_sim.graph.monitor import Monitor
@@ -173,7 +174,7 @@ class Supervisor:
         self._workdir = Path(workdir)
         params_file = self._workdir / "parameters.yaml"
         write_parameter_file(parameters, params_file)
-        self._env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM")
+        self._env = dds_environment()
         if domain_id is not None:
             self._env["ROS_DOMAIN_ID"] = str(domain_id)
         self._commands = {}
@@ -276,6 +277,9 @@ class Graph:
         self.nodes = {}
         self._workdir = tempfile.TemporaryDirectory(prefix="auv-sil-")
         try:
+            # This process's participant joins the node processes' DDS settings (auv_msgs_py.ros.dds;
+            # they take effect if it is the process's first participant, as it is under `auv-sil`).
+            use_sil_dds()
             # rclpy's signal handlers stay off: the caller's StopRequest turns signals into an orderly stop.
             rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
             # rclpy's C++ events executor: twice the speed of SingleThreadedExecutor here, same trajectory.
@@ -431,6 +435,7 @@ def _run_to_the_end(graph, progress, interrupt):
     scenario, monitor = graph.scenario, graph.monitor
     end = sample_ns(int(round(scenario.t_max / scenario.sample_time)), scenario.sample_time)
     started = time.monotonic()
+    start_up = None                 # wall time until the monitor heard the loop's first step
     stop = None
     failure = None
 
@@ -456,6 +461,8 @@ def _run_to_the_end(graph, progress, interrupt):
                                     STALL_TIMEOUT_S, progress):
                 raise GraphFailure(f"no new sample for {STALL_TIMEOUT_S} s (last at {(last or 0) * 1e-9:.1f} s "
                                    "sim time)")
+            if start_up is None and last is not None and monitor.latest_stamp != last:
+                start_up = time.monotonic() - started
     except GraphFailure as exc:
         failure = str(exc)
     wall_time = time.monotonic() - started
@@ -487,6 +494,7 @@ def _run_to_the_end(graph, progress, interrupt):
     if progress:
         progress.update(monitor, force=True)
     log = monitor.run_log(stop, scenario.sample_time, scenario.input_bound, wall_time)
+    log.start_up_s = wall_time if start_up is None else min(start_up, wall_time)
     diverged = [values["message"] for key, values in monitor.fault_events.items()
                 if key[0] == "plant_diverged" and key[2] <= stop]
     if failure:

@@ -66,7 +66,9 @@ class RunLog:
     reached: list = field(default_factory=list)       # (waypoint index, time)
     complete: bool = False
     fault: str = None          # why the run stopped early, if it did
-    wall_time: float = 0.0
+    wall_time: float = 0.0     # [s] the run's, start-up included
+    start_up_s: float = 0.0    # [s] of wall_time before the loop's first step (the graph: node processes
+    #                            starting, DDS discovery, every listener matched; the plain loop: none)
     faults: Faults = field(default_factory=Faults)
     stopped_by: int = None     # the signal (number) that stopped the run, if one did
     stop_ns: int = None        # the stamp the run's log ends at (its last sample)

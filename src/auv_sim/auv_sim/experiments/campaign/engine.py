@@ -192,6 +192,13 @@ def _ignore_sigint():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _quiet_shutdown():
+    """A worker's part in closing its cluster: the scheduler may be gone before the worker is told
+    to stop, and the heartbeat that then fails is no news (Dask logs it as an ERROR with a
+    traceback, which a Ctrl-C'd campaign would print once in a few dozen stops)."""
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+
+
 @contextmanager
 def dask_client(workers=None, scheduler=None, dashboard=False):
     """A Dask client: on `scheduler` if given, else on a LocalCluster bound to 127.0.0.1."""
@@ -220,6 +227,7 @@ def dask_client(workers=None, scheduler=None, dashboard=False):
         client.run(_ignore_sigint)
         yield client
     finally:
+        client.run(_quiet_shutdown, on_error="ignore")     # a worker that died has nothing to say
         client.close()
         cluster.close()
 

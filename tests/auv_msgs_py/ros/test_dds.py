@@ -1,0 +1,69 @@
+"""The DDS environment of the project's processes (auv_msgs_py.ros.dds): its defaults, the user's
+settings kept, and a profile Fast DDS itself loads."""
+
+import os
+import subprocess
+import sys
+import xml.etree.ElementTree as ElementTree
+
+import pytest
+
+from auv_msgs_py.ros.dds import PROFILES_VARIABLES, TRANSPORTS_VARIABLE, dds_environment, profile_file
+
+FAST_DDS_XML = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
+FAST_DDS_DEFAULT_ANNOUNCEMENT_S = 3.0       # Fast DDS's leaseDuration_announcementperiod
+# A participant that creates a node and leaves: Fast DDS parses the profiles file at the first one.
+PARTICIPANT = ("import rclpy; rclpy.init(); node = rclpy.create_node('dds_profile_check'); "
+               "node.destroy_node(); rclpy.shutdown(); print('participant ok')")
+
+
+def without_profiles(**extra):
+    env = {k: v for k, v in os.environ.items() if k not in PROFILES_VARIABLES}
+    return {**env, **extra}
+
+
+def test_defaults_are_shared_memory_and_the_installed_profile():
+    env = dds_environment({"PATH": "/bin"})
+    assert env[TRANSPORTS_VARIABLE] == "SHM"
+    assert all(env[name] == str(profile_file()) for name in PROFILES_VARIABLES)
+    assert profile_file().is_file()
+    assert env["PATH"] == "/bin"
+
+
+@pytest.mark.parametrize("name", PROFILES_VARIABLES)
+def test_the_users_settings_win(name):
+    env = dds_environment({TRANSPORTS_VARIABLE: "UDPv4", name: "/home/user/my_profile.xml"})
+    assert env[TRANSPORTS_VARIABLE] == "UDPv4"
+    assert env[name] == "/home/user/my_profile.xml"
+    assert all(other not in env for other in PROFILES_VARIABLES if other != name)
+
+
+def test_the_profile_announces_more_often_than_fast_dds_by_default():
+    """The point of the profile: a participant that joins an older one hears it within a period."""
+    root = ElementTree.parse(profile_file()).getroot()
+    (participant,) = root.findall(f"{FAST_DDS_XML}participant")
+    assert participant.get("is_default_profile") == "true"
+    period = participant.find(f"{FAST_DDS_XML}rtps/{FAST_DDS_XML}builtin/{FAST_DDS_XML}discovery_config/"
+                              f"{FAST_DDS_XML}leaseAnnouncement")
+    seconds = int(period.find(f"{FAST_DDS_XML}sec").text) + int(period.find(f"{FAST_DDS_XML}nanosec").text) * 1e-9
+    assert 0.0 < seconds <= FAST_DDS_DEFAULT_ANNOUNCEMENT_S / 10
+
+
+def participant_output(env, domain_id):
+    done = subprocess.run([sys.executable, "-c", PARTICIPANT], env={**env, "ROS_DOMAIN_ID": str(domain_id)},
+                          capture_output=True, text=True, timeout=60)
+    return done.returncode, done.stdout + done.stderr
+
+
+def test_fast_dds_loads_the_profile_without_a_parser_error(domain_id):
+    returncode, output = participant_output(dds_environment(without_profiles()), domain_id)
+    assert returncode == 0 and "participant ok" in output, output
+    assert "XMLPARSER" not in output and "Error" not in output, output
+
+
+def test_the_check_sees_a_profile_fast_dds_cannot_parse(tmp_path, domain_id):
+    broken = tmp_path / "broken.xml"
+    broken.write_text(profile_file().read_text().replace("</profiles>", ""))
+    env = dds_environment(without_profiles(**{name: str(broken) for name in PROFILES_VARIABLES}))
+    _, output = participant_output(env, domain_id)
+    assert "XMLPARSER" in output and "Error" in output, output
