@@ -101,3 +101,103 @@ def test_written_out_kinematics_equal_j_times_nu(x, y, z, phi, theta, psi, p, q,
     eta = np.array([x, y, z, phi, theta, psi])
     nu = np.array([p, -q, r, q, r, p])
     np.testing.assert_allclose(frames.kinematics(eta, nu), frames.kinematics_matrix(eta) @ nu, atol=1e-12)
+
+
+# The conversions as they were at commit e7c988d, as numpy matrix products: the float versions
+# must give them bit for bit (zero signs included), so that no trajectory moved.
+E7_NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+E7_FRD_TO_FLU = np.diag([1.0, -1.0, -1.0])
+
+
+def e7c988d_euler_from_rotation(rot):
+    theta = -np.arcsin(np.clip(rot[2, 0], -1.0, 1.0))
+    return np.array([np.arctan2(rot[2, 1], rot[2, 2]), theta, np.arctan2(rot[1, 0], rot[0, 0])])
+
+
+def e7c988d_quaternion_from_rotation(rot):
+    trace = np.trace(rot)
+    if trace > 0.0:
+        s = 2.0 * np.sqrt(trace + 1.0)
+        q = [(rot[2, 1] - rot[1, 2]) / s, (rot[0, 2] - rot[2, 0]) / s, (rot[1, 0] - rot[0, 1]) / s, 0.25 * s]
+    else:
+        i = int(np.argmax(np.diag(rot)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + rot[i, i] - rot[j, j] - rot[k, k])
+        q = [0.0, 0.0, 0.0, (rot[k, j] - rot[j, k]) / s]
+        q[i] = 0.25 * s
+        q[j] = (rot[j, i] + rot[i, j]) / s
+        q[k] = (rot[k, i] + rot[i, k]) / s
+    q = np.array(q)
+    q /= np.linalg.norm(q)
+    return q if q[3] >= 0.0 else -q
+
+
+def e7c988d_rotation_from_quaternion(quat):
+    q = np.asarray(quat, dtype=float)
+    x, y, z, w = q / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def e7c988d_eta_to_pose_enu(eta):
+    rot = E7_NED_TO_ENU @ frames.rotation_zyx(*eta[3:6]) @ E7_FRD_TO_FLU
+    return np.asarray(eta[:3], dtype=float) @ E7_NED_TO_ENU.T, e7c988d_quaternion_from_rotation(rot)
+
+
+def e7c988d_pose_enu_to_eta(position, quat):
+    rot = E7_NED_TO_ENU @ e7c988d_rotation_from_quaternion(quat) @ E7_FRD_TO_FLU
+    return np.concatenate([np.asarray(position, dtype=float) @ E7_NED_TO_ENU.T, e7c988d_euler_from_rotation(rot)])
+
+
+def e7c988d_body(vec):
+    return E7_FRD_TO_FLU @ np.asarray(vec, dtype=float)
+
+
+def assert_bits(actual, expected):
+    """Equal bit for bit: values, and the sign of every zero."""
+    actual, expected = np.asarray(actual, dtype=float), np.asarray(expected, dtype=float)
+    assert actual.shape == expected.shape and actual.tobytes() == expected.tobytes(), (actual, expected)
+
+
+def assert_conversions_as_at_e7c988d(eta, nu):
+    position, quat = frames.eta_to_pose_enu(eta)
+    old_position, old_quat = e7c988d_eta_to_pose_enu(eta)
+    assert_bits(position, old_position)
+    assert_bits(quat, old_quat)
+    assert_bits(frames.pose_enu_to_eta(position, quat), e7c988d_pose_enu_to_eta(position, quat))
+    linear, angular = frames.state_to_enu_flu(eta, nu)[2:]
+    assert_bits(linear, e7c988d_body(nu[:3]))
+    assert_bits(angular, e7c988d_body(nu[3:]))
+    eta_back, nu_back = frames.state_from_enu_flu(position, quat, linear, angular)
+    assert_bits(eta_back, e7c988d_pose_enu_to_eta(position, quat))
+    assert_bits(nu_back, np.concatenate([e7c988d_body(linear), e7c988d_body(angular)]))
+    assert_bits(frames.body_6d_frd_to_flu(nu), np.concatenate([e7c988d_body(nu[:3]), e7c988d_body(nu[3:])]))
+    assert_bits(frames.ned_to_enu(eta[:3]), np.asarray(eta[:3]) @ E7_NED_TO_ENU.T)
+    rot = frames.rotation_zyx(*eta[3:6])
+    assert_bits(frames.rotation_ned_frd_to_enu_flu(rot), E7_NED_TO_ENU @ rot @ E7_FRD_TO_FLU)
+    assert_bits(frames.euler_from_rotation(rot), e7c988d_euler_from_rotation(rot))
+    assert_bits(frames.quaternion_from_rotation(rot), e7c988d_quaternion_from_rotation(rot))
+    assert_bits(frames.rotation_from_quaternion(quat), e7c988d_rotation_from_quaternion(quat))
+
+
+# Angles that make rotation entries exactly zero or one (signed zeros, 180-degree turns, gimbal lock).
+special_angle = st.sampled_from([0.0, -0.0, np.pi / 2, -np.pi / 2, np.pi, -np.pi, np.pi / 4, 1e-300])
+any_angle = st.one_of(angle, special_angle)
+any_component = st.one_of(component, st.sampled_from([0.0, -0.0]))
+
+
+@settings(max_examples=500)
+@given(st.lists(any_component, min_size=3, max_size=3), st.lists(any_angle, min_size=3, max_size=3),
+       st.lists(any_component, min_size=6, max_size=6))
+def test_float_conversions_are_the_matrix_products_bit_for_bit(position, angles, nu):
+    assert_conversions_as_at_e7c988d(np.array(position + angles), np.array(nu))
+
+
+def test_float_conversions_over_the_paper_run_are_the_matrix_products_bit_for_bit(paper_run):
+    log, _ = paper_run
+    for eta, nu, y_ref in zip(log.eta, log.nu, log.reference):
+        assert_conversions_as_at_e7c988d(np.asarray(eta), np.asarray(nu))
+        assert_conversions_as_at_e7c988d(np.asarray(y_ref), np.zeros(6))

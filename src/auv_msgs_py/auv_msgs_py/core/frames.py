@@ -13,10 +13,9 @@ import numpy as np
 MAP_FRAME = "map"             # REP 105 world frame, ENU
 BODY_FRAME = "base_link"      # REP 103 body frame, FLU
 
-# NED <-> ENU swaps x/y and negates z; FRD <-> FLU negates y and z. Both are
+# NED <-> ENU swaps x/y and negates z; FRD <-> FLU (diag(1, -1, -1)) negates y and z. Both are
 # symmetric and orthogonal, hence their own inverses.
 NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-FRD_TO_FLU = np.diag([1.0, -1.0, -1.0])
 
 
 def wrap_angle(angle):
@@ -86,30 +85,12 @@ def kinematics(eta, nu):
 
 def euler_from_rotation(rot):
     """ZYX Euler angles (phi, theta, psi) of a rotation matrix."""
-    theta = -np.arcsin(np.clip(rot[2, 0], -1.0, 1.0))
-    phi = np.arctan2(rot[2, 1], rot[2, 2])
-    psi = np.arctan2(rot[1, 0], rot[0, 0])
-    return np.array([phi, theta, psi])
+    return np.array(_euler_of_rows(np.asarray(rot, dtype=float).tolist()))
 
 
 def quaternion_from_rotation(rot):
     """Unit quaternion [x y z w] (ROS order, w >= 0) of a rotation matrix."""
-    trace = np.trace(rot)
-    if trace > 0.0:
-        s = 2.0 * np.sqrt(trace + 1.0)
-        q = [(rot[2, 1] - rot[1, 2]) / s, (rot[0, 2] - rot[2, 0]) / s,
-             (rot[1, 0] - rot[0, 1]) / s, 0.25 * s]
-    else:
-        i = int(np.argmax(np.diag(rot)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(1.0 + rot[i, i] - rot[j, j] - rot[k, k])
-        q = [0.0, 0.0, 0.0, (rot[k, j] - rot[j, k]) / s]
-        q[i] = 0.25 * s
-        q[j] = (rot[j, i] + rot[i, j]) / s
-        q[k] = (rot[k, i] + rot[i, k]) / s
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return q if q[3] >= 0.0 else -q
+    return np.array(_quaternion_of_rows(np.asarray(rot, dtype=float).tolist()))
 
 
 def rotation_from_quaternion(quat):
@@ -117,16 +98,7 @@ def rotation_from_quaternion(quat):
 
     Raises ValueError for a quaternion of (near) zero norm, which names no rotation.
     """
-    q = np.asarray(quat, dtype=float)
-    norm = np.linalg.norm(q)
-    if not np.isfinite(norm) or norm < 1e-9:
-        raise ValueError(f"quaternion {q.tolist()} has no orientation (norm {norm:g})")
-    x, y, z, w = q / norm
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(_rows_of_quaternion(quat))
 
 
 def quaternion_from_euler(phi, theta, psi):
@@ -141,7 +113,10 @@ def euler_from_quaternion(quat):
 
 def ned_to_enu(vector):
     """World-frame vectors (position, velocity; one or an (n, 3) array) from NED to ENU; also back."""
-    return np.asarray(vector, dtype=float) @ NED_TO_ENU.T
+    vector = np.asarray(vector, dtype=float)
+    if vector.ndim == 1:
+        return np.array(_swap_ned_enu(*vector.tolist()))
+    return vector @ NED_TO_ENU.T
 
 
 enu_to_ned = ned_to_enu
@@ -149,7 +124,7 @@ enu_to_ned = ned_to_enu
 
 def frd_to_flu(vector):
     """A body-frame vector (velocity, rate, force, torque) from FRD to FLU; also back."""
-    return FRD_TO_FLU @ np.asarray(vector, dtype=float)
+    return np.array(_flip_frd_flu(*np.asarray(vector, dtype=float).tolist()))
 
 
 flu_to_frd = frd_to_flu
@@ -157,16 +132,17 @@ flu_to_frd = frd_to_flu
 
 def body_6d_frd_to_flu(vec6):
     """A 6-vector [linear; angular] (twist or wrench) from FRD to FLU; also back."""
-    vec6 = np.asarray(vec6, dtype=float)
-    return np.concatenate([frd_to_flu(vec6[:3]), frd_to_flu(vec6[3:])])
+    u, v, w, p, q, r = np.asarray(vec6, dtype=float).tolist()
+    return np.array([*_flip_frd_flu(u, v, w), *_flip_frd_flu(p, q, r)])
 
 
 body_6d_flu_to_frd = body_6d_frd_to_flu
 
 
 def rotation_ned_frd_to_enu_flu(rot_ned_frd):
-    """Attitude of base_link (FLU) in map (ENU) from the attitude of FRD in NED."""
-    return NED_TO_ENU @ rot_ned_frd @ FRD_TO_FLU
+    """Attitude of base_link (FLU) in map (ENU) from the attitude of FRD in NED:
+    NED_TO_ENU @ R @ diag(1, -1, -1)."""
+    return np.array(_between_ned_frd_and_enu_flu(np.asarray(rot_ned_frd, dtype=float).tolist()))
 
 
 rotation_enu_flu_to_ned_frd = rotation_ned_frd_to_enu_flu
@@ -174,14 +150,15 @@ rotation_enu_flu_to_ned_frd = rotation_ned_frd_to_enu_flu
 
 def eta_to_pose_enu(eta):
     """Pose in map/base_link (position ENU, quaternion [x y z w]) from NED/FRD eta."""
-    rot = rotation_ned_frd_to_enu_flu(rotation_zyx(*eta[3:6]))
-    return ned_to_enu(eta[:3]), quaternion_from_rotation(rot)
+    rows = _between_ned_frd_and_enu_flu(rotation_zyx(eta[3], eta[4], eta[5]).tolist())
+    return np.array(_swap_ned_enu(float(eta[0]), float(eta[1]), float(eta[2]))), np.array(_quaternion_of_rows(rows))
 
 
 def pose_enu_to_eta(position_enu, quat_enu_flu):
     """NED/FRD eta from a pose in map/base_link (position ENU, quaternion [x y z w])."""
-    rot = rotation_enu_flu_to_ned_frd(rotation_from_quaternion(quat_enu_flu))
-    return np.concatenate([enu_to_ned(position_enu), euler_from_rotation(rot)])
+    x, y, z = np.asarray(position_enu, dtype=float).tolist()
+    rows = _between_ned_frd_and_enu_flu(_rows_of_quaternion(quat_enu_flu))
+    return np.array([*_swap_ned_enu(x, y, z), *_euler_of_rows(rows)])
 
 
 def state_to_enu_flu(eta, nu):
@@ -192,7 +169,81 @@ def state_to_enu_flu(eta, nu):
 
 def state_from_enu_flu(position, quat, linear, angular):
     """eta (NED) and nu (FRD) back from odometry's frames."""
-    return pose_enu_to_eta(position, quat), np.concatenate([flu_to_frd(linear), flu_to_frd(angular)])
+    u, v, w = np.asarray(linear, dtype=float).tolist()
+    p, q, r = np.asarray(angular, dtype=float).tolist()
+    return pose_enu_to_eta(position, quat), np.array([*_flip_frd_flu(u, v, w), *_flip_frd_flu(p, q, r)])
+
+
+# The conversions above on Python floats: every message of the loop passes through them, and
+# numpy's per-call cost on 3- and 4-vectors is several times the arithmetic. They give the
+# matrix products they replace bit for bit (tested against them): an axis swap or sign flip is
+# exact, and `+ 0.0` makes a zero positive as a product with the 0/1/-1 matrices does (its sums
+# start from +0). Transcendental functions stay numpy's, so their last bits are what they were.
+
+def _swap_ned_enu(x, y, z):
+    """NED_TO_ENU @ [x y z] (its own inverse)."""
+    return y + 0.0, x + 0.0, -z + 0.0
+
+
+def _flip_frd_flu(x, y, z):
+    """diag(1, -1, -1) @ [x y z], FRD <-> FLU (its own inverse)."""
+    return x + 0.0, -y + 0.0, -z + 0.0
+
+
+def _between_ned_frd_and_enu_flu(rows):
+    """NED_TO_ENU @ R @ diag(1, -1, -1) for R as rows of floats (its own inverse): rows 1, 0, -2,
+    columns 0, -1, -2."""
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    return [[d + 0.0, -e + 0.0, -f + 0.0], [a + 0.0, -b + 0.0, -c + 0.0], [-g + 0.0, h + 0.0, i + 0.0]]
+
+
+def _euler_of_rows(rows):
+    """(phi, theta, psi) of a rotation given as rows of floats (ZYX: Fossen (2021) eq. 2.24's inverse)."""
+    theta = -np.arcsin(min(max(rows[2][0], -1.0), 1.0))
+    phi = np.arctan2(rows[2][1], rows[2][2])
+    psi = np.arctan2(rows[1][0], rows[0][0])
+    return phi, theta, psi
+
+
+def _quaternion_of_rows(rows):
+    """Unit quaternion [x y z w] (w >= 0) of a rotation given as rows of floats: from the largest
+    of the trace and the diagonal, for accuracy near 180 degrees."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rows
+    trace = r00 + r11 + r22
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(trace + 1.0)
+        q = [(r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, 0.25 * s]
+    else:
+        diagonal = [r00, r11, r22]
+        i = diagonal.index(max(diagonal))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + rows[i][i] - rows[j][j] - rows[k][k])
+        q = [0.0, 0.0, 0.0, (rows[k][j] - rows[j][k]) / s]
+        q[i] = 0.25 * s
+        q[j] = (rows[j][i] + rows[i][j]) / s
+        q[k] = (rows[k][i] + rows[i][k]) / s
+    norm = _norm(q)
+    q = [value / norm for value in q]
+    return q if q[3] >= 0.0 else [-value for value in q]
+
+
+def _rows_of_quaternion(quat):
+    """The rotation of a quaternion [x y z w], normalised first, as rows of floats."""
+    values = np.asarray(quat, dtype=float).tolist()
+    norm = _norm(values)
+    if not math.isfinite(norm) or norm < 1e-9:
+        raise ValueError(f"quaternion {values} has no orientation (norm {norm:g})")
+    x, y, z, w = (value / norm for value in values)
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+
+
+def _norm(values):
+    """Euclidean norm as np.linalg.norm computes it (sqrt of numpy's dot, whose summation order
+    is the BLAS's)."""
+    vector = np.array(values)
+    return math.sqrt(vector.dot(vector))
 
 
 def as_measured(eta, nu):
