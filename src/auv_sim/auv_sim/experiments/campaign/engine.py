@@ -278,9 +278,15 @@ def run_campaign(spec, out, workers=None, scheduler=None, dashboard=False, batch
         flying = time.monotonic()
         futures = [client.submit(run_batch, missing[i:i + size], pure=False) for i in range(0, len(missing), size)]
         try:
-            for future in as_completed(futures):
+            # with_results: Dask's event loop fetches each batch, so the main thread (where Ctrl-C and
+            # SIGTERM raise) never waits in Future.result(), whose sync() logs a NameError traceback
+            # from the loop when interrupted just as it starts (distributed 2026.11, utils.sync's cancel;
+            # about 1 Ctrl-C in 26). A failed batch still raises here with its own traceback.
+            for future, batch in as_completed(futures, with_results=True):
+                if isinstance(batch, BaseException):
+                    raise batch             # a batch cancelled by someone else: not ours to fly
                 rows = [complete_row(row, plan_by_key[(row["variant"], row["sample"])], spec.criteria)
-                        for row in future.result()]
+                        for row in batch]
                 future.release()
                 store.append(rows)
                 outcome.done_now += len(rows)
