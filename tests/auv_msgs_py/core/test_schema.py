@@ -184,3 +184,14 @@ def test_out_of_range_values_are_refused_by_every_layer(tmp_path, capsys, contex
     assert name in err and "Traceback" not in err, err
     if NODES.get(name.split(".")[0]) and PARAMETERS[name].kind in ("number", "integer", "vector"):
         refused(lambda: build_node(context, name, value), name)
+
+
+@pytest.mark.parametrize("name", [n for n in NAMES if PARAMETERS[n].kind in ("number", "integer")
+                                  and n not in IN_RANGE_OVERRIDES])
+def test_the_declared_range_is_closed_in_every_check(tmp_path, name):
+    """Both ends of a declared range are in range for the loader's own checks too: no second,
+    stricter range anywhere (mpc.daqp.*_tolerance once refused the declared maximum 1)."""
+    entry = PARAMETERS[name]
+    for value in (entry.low, entry.high):
+        message = outcome(lambda value=value: load_scenario(str(preset_file(tmp_path, name, value))))
+        assert message is None or ("expected" not in message and "M = M_RB + M_A" in message), (value, message)

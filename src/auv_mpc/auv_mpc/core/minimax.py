@@ -68,8 +68,8 @@ class MpcParameters:
             raise ConfigError(f"mpc.disturbance: expected one of {', '.join(DISTURBANCES)}, got {self.disturbance!r}")
         for name in ("daqp_primal_tolerance", "daqp_dual_tolerance"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and 0.0 < value < 1.0):
-                raise ConfigError(f"mpc.daqp.{name[5:]}: expected a number in (0, 1), got {value!r}")
+            if not (np.isfinite(value) and 0.0 < value <= 1.0):     # the schema's range, [1e-15, 1], and below it
+                raise ConfigError(f"mpc.daqp.{name[5:]}: expected a number in (0, 1], got {value!r}")
         if not 1 <= self.control_horizon <= self.horizon:
             raise ConfigError(f"mpc.control_horizon: expected 1 <= Nu <= N = {self.horizon}, "
                               f"got {self.control_horizon}")
