@@ -11,7 +11,8 @@ import pytest
 from auv_msgs_py.ros.dds import PROFILES_VARIABLES, TRANSPORTS_VARIABLE, dds_environment, profile_file
 
 FAST_DDS_XML = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
-FAST_DDS_DEFAULT_ANNOUNCEMENT_S = 3.0       # Fast DDS's leaseDuration_announcementperiod
+FAST_DDS_ANNOUNCEMENT_PERIOD_S = 3.0        # Fast DDS's leaseDuration_announcementperiod
+NODE_START_UP_S = 1.5                       # the node processes' imports and first participant, as measured
 # A participant that creates a node and leaves: Fast DDS parses the profiles file at the first one.
 PARTICIPANT = ("import rclpy; rclpy.init(); node = rclpy.create_node('dds_profile_check'); "
                "node.destroy_node(); rclpy.shutdown(); print('participant ok')")
@@ -38,15 +39,21 @@ def test_the_users_settings_win(name):
     assert all(other not in env for other in PROFILES_VARIABLES if other != name)
 
 
-def test_the_profile_announces_more_often_than_fast_dds_by_default():
-    """The point of the profile: a participant that joins an older one hears it within a period."""
+def test_the_profile_announces_through_the_node_processes_start_up():
+    """The point of the profile: the launcher's participant, a second older than the node processes,
+    is still announcing itself often when they join, well past their start-up, and the periodic
+    announcement is left as it is (the default participant profile, nothing else set)."""
     root = ElementTree.parse(profile_file()).getroot()
     (participant,) = root.findall(f"{FAST_DDS_XML}participant")
     assert participant.get("is_default_profile") == "true"
-    period = participant.find(f"{FAST_DDS_XML}rtps/{FAST_DDS_XML}builtin/{FAST_DDS_XML}discovery_config/"
-                              f"{FAST_DDS_XML}leaseAnnouncement")
-    seconds = int(period.find(f"{FAST_DDS_XML}sec").text) + int(period.find(f"{FAST_DDS_XML}nanosec").text) * 1e-9
-    assert 0.0 < seconds <= FAST_DDS_DEFAULT_ANNOUNCEMENT_S / 10
+    discovery = participant.find(f"{FAST_DDS_XML}rtps/{FAST_DDS_XML}builtin/{FAST_DDS_XML}discovery_config")
+    assert [child.tag for child in discovery] == [f"{FAST_DDS_XML}initialAnnouncements"]
+    announcements = discovery.find(f"{FAST_DDS_XML}initialAnnouncements")
+    period = announcements.find(f"{FAST_DDS_XML}period")
+    period_s = int(period.find(f"{FAST_DDS_XML}sec").text) + int(period.find(f"{FAST_DDS_XML}nanosec").text) * 1e-9
+    window_s = int(announcements.find(f"{FAST_DDS_XML}count").text) * period_s
+    assert period_s <= FAST_DDS_ANNOUNCEMENT_PERIOD_S / 10
+    assert window_s >= 2 * NODE_START_UP_S
 
 
 def participant_output(env, domain_id):

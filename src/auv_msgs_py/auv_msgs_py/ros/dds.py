@@ -5,9 +5,9 @@ Two variables, each set only where the user has not set it (theirs always wins):
   (and this process tree's graph is not joined by a robot on the network);
 - the Fast DDS profiles file (FASTRTPS_DEFAULT_PROFILES_FILE, Fast DDS 2.x as in Jazzy, and
   FASTDDS_DEFAULT_PROFILES_FILE, its name from Fast DDS 3 on) pointing at config/fastdds.xml:
-  participants re-announce themselves every 0.25 s instead of 3 s, so a process that joins an
-  older one (the node processes the launcher starts, a respawned node) discovers it within a
-  fraction of a second (see the file for the measurement). Other RMWs ignore both.
+  a participant announces itself every 0.1 s for the first 5 s of its life (Fast DDS: 5 times,
+  then every 3 s), so the node processes the launcher starts discover it within a fraction of a
+  second instead of up to 3 s (see the file for the measurement). Other RMWs ignore both.
 
 Fast DDS reads both when a process creates its first participant, so apply them to
 `os.environ` before the first `rclpy.init` of a process, and pass `dds_environment()` to the
