@@ -5,9 +5,11 @@ The three nodes on the parameter files their packages install (the vehicle from 
 preset from auv_sim), as `auv-sil run --processes` starts them: the plant owns time (it publishes
 /clock, so use_sim_time is false for it) and guidance and the MPC run on that sim time. With
 record:=true, `auv-sil record` writes every topic of the graph to a rosbag2 MCAP bag (log time =
-sim time), and the plant holds t_0 until the recorder listens too. Fast DDS gets the graph's
-participant profile (auv_msgs_py's config/fastdds.xml: discovery within a quarter of a second, see
-auv_msgs_py.ros.dds) unless FASTRTPS_DEFAULT_PROFILES_FILE names another. Stop with Ctrl-C.
+sim time), and the plant holds t_0 until the recorder listens too. Fast DDS (2, as in Jazzy) gets
+the graph's participant profile (auv_msgs_py's config/fastdds.xml: each participant announces
+itself every 0.1 s for its first 5 s, see auv_msgs_py.ros.dds) unless FASTRTPS_DEFAULT_PROFILES_FILE
+names another. The transports are the user's: a launched graph talks over the network unless
+FASTDDS_BUILTIN_TRANSPORTS=SHM is set. Stop with Ctrl-C.
 Written against the standard launch / launch_ros API; not run in this repository's tests (no ROS
 `launch` package is installable from PyPI), which check that it parses and names only files the
 colcon install holds.

@@ -8,6 +8,7 @@ import xml.etree.ElementTree as ElementTree
 
 import pytest
 
+from auv_msgs_py.ros import dds
 from auv_msgs_py.ros.dds import PROFILES_VARIABLES, TRANSPORTS_VARIABLE, dds_environment, profile_file
 
 FAST_DDS_XML = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
@@ -33,10 +34,17 @@ def test_defaults_are_shared_memory_and_the_installed_profile():
 
 @pytest.mark.parametrize("name", PROFILES_VARIABLES)
 def test_the_users_settings_win(name):
+    """Theirs, under whichever name they set it: Fast DDS 2 (Jazzy) reads one, Fast DDS 3 the other."""
     env = dds_environment({TRANSPORTS_VARIABLE: "UDPv4", name: "/home/user/my_profile.xml"})
     assert env[TRANSPORTS_VARIABLE] == "UDPv4"
-    assert env[name] == "/home/user/my_profile.xml"
-    assert all(other not in env for other in PROFILES_VARIABLES if other != name)
+    assert all(env[other] == "/home/user/my_profile.xml" for other in PROFILES_VARIABLES)
+
+
+def test_an_install_without_the_profile_names_none(monkeypatch, tmp_path):
+    """A colcon install from before the profile: no variable naming a missing file (a parser error)."""
+    monkeypatch.setattr(dds, "profile_file", lambda: tmp_path / "share" / "config" / "fastdds.xml")
+    env = dds_environment({"PATH": "/bin"})
+    assert env[TRANSPORTS_VARIABLE] == "SHM" and not any(name in env for name in PROFILES_VARIABLES)
 
 
 def test_the_profile_announces_through_the_node_processes_start_up():

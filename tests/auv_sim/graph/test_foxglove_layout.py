@@ -51,6 +51,9 @@ def test_layout_draws_map_and_plots_existing_fields():
                 continue
             assert topic in TOPIC_TYPES, topic
             assert field_type(TOPIC_TYPES[topic], path) == "double", series["value"]
+            # At the sample a message belongs to: the plant's applied wrench of [t_k, t_k+1) is logged
+            # at t_k+1, after the state it led to.
+            assert series["timestampMethod"] == "headerStamp", series["value"]
     (script,) = layout["userScripts"].values()
     assert f'inputs = ["{ODOM}"]' in script["sourceCode"] and f'output = "{ROLL_TOPIC}"' in script["sourceCode"]
 

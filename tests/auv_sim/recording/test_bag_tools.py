@@ -65,12 +65,14 @@ def test_what_acted_over_a_sample_is_logged_with_the_state_it_led_to(run_bag):
     (stamped t_k): every one of them is in the bag, logged at t_k+1."""
     topics = by_topic(run_bag)
     sample = sample_ns(1, load_scenario("paper").sample_time)
-    odometry = sorted(stamp_ns(deserialize_message(m.data, Odometry).header.stamp) for m in topics["/auv/odom"])
+    odometry = sorted({stamp_ns(deserialize_message(m.data, Odometry).header.stamp) for m in topics["/auv/odom"]})
     for topic in ("/auv/wrench_applied", "/auv/disturbance"):
         stamps = [stamp_ns(deserialize_message(m.data, WrenchStamped).header.stamp) for m in topics[topic]]
-        assert sorted(set(stamps)) == sorted(set(odometry))[:-1]       # one per step, none lost
+        assert len(stamps) == len(set(stamps))                          # one per step
         for message, stamp in zip(topics[topic], stamps):
-            assert message.log_time == stamp + sample
+            assert stamp + sample in odometry and message.log_time == stamp + sample
+        # None lost: every step but the last (the run may end between a state and what led to it).
+        assert set(odometry[:-2]) <= set(stamps)
 
 
 @pytest.mark.parametrize("bag", ["run", "docs"])

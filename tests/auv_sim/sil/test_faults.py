@@ -112,6 +112,7 @@ def _sample_messages(k, stamp, eta, y_ref, with_reference=True):
     record = {"stamp_ns": stamp, "solve_time_s": 1e-3, "iterations": 3, "fallback": False, "restarted": False,
               REFERENCE_STAMP_KEY: stamp, REFERENCE_KEY: reference_text(y_ref)}
     messages = [("/auv/odom", odometry_data(eta, np.zeros(6), stamp)), ("/auv/wrench_applied", wrench_data(tau, stamp)),
+                ("/auv/disturbance", wrench_data(np.full(6, 0.5), stamp)),
                 ("/diagnostics", diagnostic_array_data(stamp, [(b"\x00", "/mpc", "solved", "auv", record)]))]
     return messages + ([("/auv/reference", reference_data(y_ref, stamp))] if with_reference else [])
 
@@ -141,3 +142,26 @@ def test_a_reference_the_launcher_missed_is_taken_from_the_mpcs_record_of_its_so
             if topic != "/diagnostics" or k != 1:
                 run_without.add(topic, data)
     assert run_without.missing_up_to(sample_ns(2, 0.1), 0.1) == 1
+
+
+def test_a_sample_without_its_wave_force_is_missing_until_it_comes():
+    """The plant sends the wave force of [t_k, t_k+1) after the state of t_k+1: the launcher waits for
+    it like the rest of the sample (a run ended at once would log a zero force)."""
+    waypoints = np.array([[10.0, 0.0, 2.0], [20.0, 5.0, 2.0]])
+    progress = MissionProgress(stamp=0, active=0, complete=False, names=("A", "B"), waypoints_enu=ned_to_enu(waypoints),
+                               reached=(), leg_start=np.zeros(3), leg_end=ned_to_enu(waypoints[0]))
+    run = RunAssembler()
+    run.add("/auv/mission_status", serialize_message(mission_status_msg("/guidance", "active", progress)))
+    late = None
+    for k in range(3):
+        eta, y_ref = np.array([0.1 * k, 0.0, 2.0, 0.0, 0.0, 0.3]), np.array([5.0, 0.2, 2.0, 0.0, -0.1, 0.3])
+        for topic, data in _sample_messages(k, sample_ns(k, 0.1), eta, y_ref):
+            if topic == "/auv/disturbance" and k == 1:
+                late = data             # not yet arrived
+            else:
+                run.add(topic, data)
+    assert run.missing_up_to(sample_ns(2, 0.1), 0.1) == 1
+    run.add("/auv/disturbance", late)
+    assert run.missing_up_to(sample_ns(2, 0.1), 0.1) == 0
+    log = run.run_log(sample_ns(2, 0.1), 0.1, np.full(6, 1e4), 1.0)
+    np.testing.assert_array_equal(log.disturbance[1], np.full(6, 0.5))

@@ -175,10 +175,12 @@ def state_from_enu_flu(position, quat, linear, angular):
 
 
 # The conversions above on Python floats: every message of the loop passes through them, and
-# numpy's per-call cost on 3- and 4-vectors is several times the arithmetic. They give the
-# matrix products they replace bit for bit (tested against them): an axis swap or sign flip is
-# exact, and `+ 0.0` makes a zero positive as a product with the 0/1/-1 matrices does (its sums
-# start from +0). Transcendental functions stay numpy's, so their last bits are what they were.
+# numpy's per-call cost on 3- and 4-vectors is several times the arithmetic. For finite values
+# they give the matrix products they replace bit for bit (tested against them): an axis swap or
+# sign flip is exact, and `+ 0.0` makes a zero positive as a product with the 0/1/-1 matrices does
+# (its sums start from +0). A NaN or inf stays in its own component, where the product spread it
+# to the others (0 * inf); the loop never gets there, every message is checked finite first.
+# Transcendental functions stay numpy's, so their last bits are what they were.
 
 def _swap_ned_enu(x, y, z):
     """NED_TO_ENU @ [x y z] (its own inverse)."""

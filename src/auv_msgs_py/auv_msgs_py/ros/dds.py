@@ -1,17 +1,19 @@
 """The DDS environment of every process the project starts: one place for it.
 
-Two variables, each set only where the user has not set it (theirs always wins):
+Two settings, each made only where the user has made none (theirs always wins):
 - FASTDDS_BUILTIN_TRANSPORTS=SHM: shared memory only, so no DDS packet leaves the machine
   (and this process tree's graph is not joined by a robot on the network);
-- the Fast DDS profiles file (FASTRTPS_DEFAULT_PROFILES_FILE, Fast DDS 2.x as in Jazzy, and
-  FASTDDS_DEFAULT_PROFILES_FILE, its name from Fast DDS 3 on) pointing at config/fastdds.xml:
+- the Fast DDS profiles file, under both its names (FASTRTPS_DEFAULT_PROFILES_FILE, which Fast
+  DDS 2 as in Jazzy reads, and FASTDDS_DEFAULT_PROFILES_FILE, Fast DDS 3's; a user's file under
+  either name is given the other too), pointing at config/fastdds.xml:
   a participant announces itself every 0.1 s for the first 5 s of its life (Fast DDS: 5 times,
   then every 3 s), so the node processes the launcher starts discover it within a fraction of a
   second instead of up to 3 s (see the file for the measurement). Other RMWs ignore both.
 
-Fast DDS reads both when a process creates its first participant, so apply them to
+Fast DDS reads them when a process creates its first participant, so apply them to
 `os.environ` before the first `rclpy.init` of a process, and pass `dds_environment()` to the
-processes it starts.
+processes it starts. A colcon install from before the profile existed has none: then no
+profile is named (Fast DDS would log a parser error for a missing file).
 """
 
 import os
@@ -32,9 +34,12 @@ def dds_environment(environ=None):
     where the user has set none: the environment for a process the project starts."""
     env = dict(os.environ if environ is None else environ)
     env.setdefault(TRANSPORTS_VARIABLE, "SHM")
-    if not any(env.get(name) for name in PROFILES_VARIABLES):
+    profile = next((env[name] for name in PROFILES_VARIABLES if env.get(name)), None)     # the user's
+    if profile is None and profile_file().is_file():
+        profile = str(profile_file())
+    if profile is not None:
         for name in PROFILES_VARIABLES:
-            env[name] = str(profile_file())
+            env[name] = env.get(name) or profile
     return env
 
 

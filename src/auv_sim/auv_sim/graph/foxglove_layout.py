@@ -37,9 +37,13 @@ FORCES = [f"{WRENCH_APPLIED}.wrench.force.{axis}" for axis in "xyz"]
 TORQUES = [f"{WRENCH_APPLIED}.wrench.torque.{axis}" for axis in "xyz"]
 
 
-def _plot(title, series):
+def _plot(title, series, timestamp_method=None):
+    """A time plot; `timestamp_method="headerStamp"` plots a stamped message at its header stamp, the
+    sample it belongs to, rather than when it was logged (the plant sends what it applied over
+    [t_k, t_k+1), stamped t_k, after the state of t_k+1: logged at t_k+1)."""
     return fl.PlotPanel(title=title, config=fl.PlotConfig(
-        paths=[fl.PlotSeries(value=value, label=label, enabled=True) for value, label in series],
+        paths=[fl.PlotSeries(value=value, label=label, enabled=True, timestamp_method=timestamp_method)
+               for value, label in series],
         show_legend=True, x_axis_val="timestamp"))
 
 
@@ -59,10 +63,12 @@ def layout():
             REFERENCE: fl.BaseRendererPoseTopicSettings(visible=False),
         }))
     plots = [
-        _plot("surge u [m/s]", [(SURGE, "u")]),
-        _plot("roll [deg]", [(f"{ROLL_TOPIC}.roll_deg", "roll")]),
-        _plot("tau: force [N]", [(path, f"tau {axis}") for path, axis in zip(FORCES, ("X", "Y", "Z"))]),
-        _plot("tau: moment [N m]", [(path, f"tau {axis}") for path, axis in zip(TORQUES, ("K", "M", "N"))]),
+        _plot("surge u [m/s]", [(SURGE, "u")], "headerStamp"),
+        _plot("roll [deg]", [(f"{ROLL_TOPIC}.roll_deg", "roll")]),     # the script's output: no header
+        _plot("tau: force [N]", [(path, f"tau {axis}") for path, axis in zip(FORCES, ("X", "Y", "Z"))],
+              "headerStamp"),
+        _plot("tau: moment [N m]", [(path, f"tau {axis}") for path, axis in zip(TORQUES, ("K", "M", "N"))],
+              "headerStamp"),
     ]
     return fl.Layout(
         content=fl.SplitContainer(direction="row", items=[

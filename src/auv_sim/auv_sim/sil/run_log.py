@@ -68,7 +68,8 @@ class RunLog:
     fault: str = None          # why the run stopped early, if it did
     wall_time: float = 0.0     # [s] the run's, start-up included
     start_up_s: float = 0.0    # [s] of wall_time before the loop's first step (the graph: node processes
-    #                            starting, DDS discovery, every listener matched; the plain loop: none)
+    #                            starting, DDS discovery, every listener matched; 0 for the plain loop
+    #                            and for a log rebuilt from a bag, which does not keep it)
     faults: Faults = field(default_factory=Faults)
     stopped_by: int = None     # the signal (number) that stopped the run, if one did
     stop_ns: int = None        # the stamp the run's log ends at (its last sample)
@@ -192,7 +193,8 @@ class RunAssembler:
 
     def _missing(self, stamp, final):
         return (stamp not in self.states or self._reference(stamp) is None
-                or not final and (stamp not in self.applied or stamp not in self.solver))
+                or not final and (stamp not in self.applied or stamp not in self.disturbance
+                                  or stamp not in self.solver))
 
     def _reference(self, stamp):
         """The sample's reference: as guidance published it, else as the MPC's record of its solve
@@ -201,7 +203,7 @@ class RunAssembler:
         return self.solved_references.get(stamp) if reference is None else reference
 
     def missing_up_to(self, stop, sample_time):
-        """How many samples up to `stop` lack their odometry, reference, wrench or solver record."""
+        """How many samples up to `stop` lack their odometry, reference, wrench, wave force or solver record."""
         last = int(round(stop * 1e-9 / sample_time))
         return sum(self._missing(sample_ns(k, sample_time), sample_ns(k, sample_time) >= stop)
                    for k in range(last + 1))

@@ -227,9 +227,13 @@ def dask_client(workers=None, scheduler=None, dashboard=False):
         client.run(_ignore_sigint)
         yield client
     finally:
-        client.run(_quiet_shutdown, on_error="ignore")     # a worker that died has nothing to say
-        client.close()
-        cluster.close()
+        try:
+            client.run(_quiet_shutdown, on_error="ignore")     # a worker that died has nothing to say
+        except Exception:           # a half-gone cluster: its logs matter no more, its closing does
+            pass
+        finally:
+            client.close()
+            cluster.close()
 
 
 @contextmanager
