@@ -78,14 +78,15 @@ def sample_ns(k, sample_time):
 
 def _finite(values, field, limit=None, unit=""):
     """Finite values, each within +-limit (the declared physical bounds of auv_msgs_py.core.bounds),
-    as an array. Checked on the Python floats: for 3 or 4 values that is several times quicker
-    than numpy's reductions, and every message of the graph passes here."""
+    as a list of floats. Checked on the Python floats: for 3 or 4 values that is several times
+    quicker than numpy's reductions, and every message of the graph passes here; the frame
+    conversions take the floats as they are (auv_msgs_py.core.frames)."""
     values = [float(v) for v in values]
     if not all(map(math.isfinite, values)):
         raise BadMessage(field, f"not finite ({values})", "not finite")
     if limit is not None and any(abs(v) > limit for v in values):
         raise BadMessage(field, f"beyond +-{limit:g} {unit} ({values})", "out of bounds")
-    return np.array(values)
+    return values
 
 
 def _frame(frame_id, expected, field="header.frame_id"):
@@ -106,14 +107,14 @@ def _set_xyz(vec, values):
 
 
 def _quaternion(values, field):
-    """A checked quaternion [x y z w] as an array."""
+    """A checked quaternion [x y z w] as a list of floats."""
     values = _finite(values, field)
     with np.errstate(over="ignore"):
         norm = np.linalg.norm(values)     # as frames.rotation_from_quaternion normalises it
     if norm < 1e-9:
         raise BadMessage(field, "quaternion of zero norm", "zero-norm quaternion")
     if not math.isfinite(norm):
-        raise BadMessage(field, f"quaternion of norm beyond float64 ({values.tolist()})", "not finite")
+        raise BadMessage(field, f"quaternion of norm beyond float64 ({values})", "not finite")
     return values
 
 
@@ -210,7 +211,7 @@ def wrench_state(frame_id, force, torque):
     _frame(frame_id, BODY_FRAME)
     force = _finite(force, "wrench.force", FORCE_LIMIT_N, "N")
     torque = _finite(torque, "wrench.torque", FORCE_LIMIT_N, "N m")
-    return body_6d_flu_to_frd(np.concatenate([force, torque]))
+    return body_6d_flu_to_frd(force + torque)
 
 
 def wrench_from_msg(msg):
