@@ -224,7 +224,8 @@ def plant_step(scenario, samples=2000):
 
 
 _CHILD = """
-import json, resource, sys, time
+import json, sys, time
+from auv_sim.experiments.memory import peak_rss_mib
 from auv_sim.sil.scenario import load_scenario
 mode, domain_id, solver = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 scenario = load_scenario("paper", {"mpc": {"solver": solver}})
@@ -236,13 +237,12 @@ else:
     from auv_sim.graph.bringup import run_graph
     log, _ = run_graph(scenario, processes=(mode == "processes"), domain_id=domain_id)
 cpu = time.process_time() - cpu_started   # this process's threads (DDS included); not the node processes
-rss = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
 loop_wall = log.wall_time - log.start_up_s     # from the loop's first step on
 print(json.dumps({"real_time_factor": log.time[-1] / log.wall_time, "complete": log.complete,
                   "start_up_s": log.start_up_s,
                   "loop_real_time_factor": (log.time[-1] - log.time[1]) / loop_wall if loop_wall > 0 else None,
                   "sim_s_per_cpu_s": None if mode == "processes" else log.time[-1] / cpu,
-                  "peak_rss_mib": rss / 1024}))
+                  "peak_rss_mib": peak_rss_mib()}))   # this process's: as processes, the launcher's
 """
 MISSION_MODES = (("plain", "osqp"), ("plain", "daqp"), ("graph", "osqp"), ("graph", "daqp"), ("processes", "osqp"),
                  ("processes", "daqp"))
@@ -329,7 +329,7 @@ def format_results(results):
     lines += ["", f"Plant step: {plant['per_sample_us']:.0f} us per 0.1 s sample, {plant['cpu_per_sample_us']:.0f} us "
               f"CPU ({plant['substeps']} RK4 substeps)", "",
               "| paper mission | real-time factor (wall) | of which start-up [s] | the loop from its first step "
-              "| sim s per CPU s | peak RSS [MiB] |", "|---|---|---|---|---|---|"]
+              "| sim s per CPU s | peak RSS of the run's process [MiB] |", "|---|---|---|---|---|---|"]
     for mode, row in results["mission"].items():
         per_cpu = "" if row["sim_s_per_cpu_s"] is None else f"{row['sim_s_per_cpu_s']:.1f}"
         loop = "" if row["loop_real_time_factor"] is None else f"{row['loop_real_time_factor']:.1f}x"

@@ -35,6 +35,7 @@ from auv_sim.experiments.campaign.runs import (
 from auv_sim.experiments.campaign.sampling import draw_samples
 from auv_sim.experiments.campaign.spec import SpecError
 from auv_sim.experiments.campaign.store import ResultStore
+from auv_sim.experiments.memory import peak_rss_mib
 
 MAX_BATCH = 8
 BATCHES_PER_WORKER = 4
@@ -70,13 +71,7 @@ class CampaignOutcome:
     wall_time_s: float
     addresses: tuple = ()   # the scheduler's and the workers' addresses, when runs were flown
     flying_time_s: float = 0.0          # first batch submitted to last batch written, s
-    worker_peak_rss_mb: tuple = ()      # each worker process's peak resident memory, MB
-
-
-def peak_rss_mb():
-    """This process's peak resident set size, MB (Linux reports ru_maxrss in KiB)."""
-    import resource
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    worker_peak_rss_mb: tuple = ()      # each worker process's peak resident memory, MiB (experiments.memory)
 
 
 def batch_size_for(missing, workers):
@@ -303,6 +298,6 @@ def run_campaign(spec, out, workers=None, scheduler=None, dashboard=False, batch
                                       getattr(exc, "signum", signal.SIGINT)) from None
         display.close()
         outcome.flying_time_s = time.monotonic() - flying
-        outcome.worker_peak_rss_mb = tuple(client.run(peak_rss_mb).values())
+        outcome.worker_peak_rss_mb = tuple(client.run(peak_rss_mib).values())
     outcome.wall_time_s = time.monotonic() - started
     return outcome
