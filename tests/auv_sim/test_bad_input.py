@@ -45,6 +45,9 @@ CLI_CASES = {
     "negative domain id": (["run", "--domain-id", "-1", "--no-record"], "--domain-id"),
     "domain id beyond 232": (["run", "--domain-id", "300", "--no-record"], "--domain-id"),
     "negative seed": (["simulate", "--seed", "-1"], "waves.seed"),
+    # The launcher keeps a respawned guidance's progress in a file of its own; a run's file would be resumed.
+    "a run given a guidance progress file": (["run", "--no-record", "--set", "guidance.progress_file=/tmp/p.yaml"],
+                                              "guidance.progress_file: '/tmp/p.yaml'"),
     "seed not a number": (["simulate", "--seed", "abc"], "--seed"),
     "t_max nan": (["simulate", "--t-max", "nan"], "--t-max"),
     "t_max negative": (["simulate", "--t-max", "-5"], "t_max_s"),

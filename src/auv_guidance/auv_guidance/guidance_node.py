@@ -6,10 +6,13 @@ transient-local, so a late joiner or the bringup can wait for it) and /diagnosti
 mission drawn for a 3-D panel on /auv/markers (MarkerArray, transient-local; when the mission
 changes and once a second of sim time, with the LOS point).
 A Path that anyone else publishes on /auv/waypoints replaces the mission; the next
-odometry becomes the start of its first leg. With `guidance.resume_file` (written by the
-launcher that respawns a dead guidance) the node carries on the mission where the one
-before it was (auv_guidance.core.progress).
+odometry becomes the start of its first leg. With `guidance.progress_file` the node keeps its
+mission's progress in that file, and a node started with the file present (a respawned one:
+`auv-sil run --processes` names one in its working directory) carries on the mission where the
+one before it was (auv_guidance.core.progress).
 """
+
+import os
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
@@ -20,7 +23,7 @@ from visualization_msgs.msg import MarkerArray
 from auv_guidance.core.los import LosGuidance, LosParameters
 from auv_guidance.core.mission import MissionError, mission_from_points
 from auv_guidance.core.mission_generator import read_mission
-from auv_guidance.core.progress import read_progress
+from auv_guidance.core.progress import MissionProgressFile, read_progress, write_progress
 from auv_msgs_py.core.frames import ned_to_enu
 from auv_msgs_py.core.params import Section
 from auv_msgs_py.ros.conversions import (
@@ -52,22 +55,26 @@ class GuidanceNode(Node):
         root = Section(declare_sections(self, SECTIONS, extra=(START_PARAMETER,)))
         section = root.section("guidance")
         start_enu = root.section("plant").vector("initial_position_m")      # a random mission's first leg
-        resume_file = section.text("resume_file")
+        self._progress_file = section.text("progress_file") or None
         self._mission, path = read_mission(section, start_enu)
         params = LosParameters.from_section(section)
         root.finish()
+        # A restart (the file is there): carry on the mission the node before this one was flying.
+        progress = read_progress(self._progress_file) if self._progress_file and os.path.exists(
+            self._progress_file) else None
+        if progress is not None:
+            self._mission = progress.mission        # the configured one, or the replacement being flown
         self._guidance = LosGuidance(params, self._mission.positions_ned())
-        progress = read_progress(resume_file, len(self._mission.waypoints)) if resume_file else None
 
         self._reference = self.create_publisher(PoseStamped, REFERENCE, STREAM_QOS)
         self._waypoints = self.create_publisher(Path, WAYPOINTS, LATCHED_QOS)
         self._status = self.create_publisher(DiagnosticStatus, MISSION_STATUS, STREAM_QOS)
         self._markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
-        self._start_enu = None          # where the first leg starts: the first odometry of the mission
+        self._first_pose = None         # the mission's first odometry (NED), where its first leg starts
         self._reached_at = []           # stamp at which each reached waypoint was reached
-        if progress is not None:        # a restart: carry on where the node before this one was
+        if progress is not None:
             self._guidance.resume(progress.first_pose_ned, len(progress.reached_at_ns))
-            self._start_enu = ned_to_enu(progress.first_pose_ned[:3])
+            self._first_pose = progress.first_pose_ned
             self._reached_at = list(progress.reached_at_ns)
         self._diagnostics = Diagnostics(self)
         # Raw: odometry comes as its CDR bytes and the reference goes as bytes (auv_msgs_py.ros.wire).
@@ -79,9 +86,12 @@ class GuidanceNode(Node):
         self._replaced_at = None        # sim time (ns) of the last mission replacement
         self._waypoints.publish(path_msg(self._mission.positions_enu(), 0))
         self._publish_markers(0)
-        resumed = f", resumed at waypoint {len(self._reached_at) + 1}" if progress is not None else ""
-        self.get_logger().info(f"mission {path.name if path else 'random'}: {len(self._mission.waypoints)} waypoints"
-                               + resumed)
+        count = len(self._mission.waypoints)
+        if progress is None:
+            self.get_logger().info(f"mission {path.name if path else 'random'}: {count} waypoints")
+        else:
+            at = "complete" if self._guidance.complete else f"at waypoint {self._guidance.active + 1}"
+            self.get_logger().info(f"mission of {self._progress_file}: {count} waypoints, resumed {at}")
 
     def _on_odometry(self, data):
         try:
@@ -96,13 +106,17 @@ class GuidanceNode(Node):
             return
         reached_before, first = len(self._guidance.reached), self._last is None
         y_ref = self._guidance.update(eta)
+        if self._first_pose is None:
+            self._first_pose = tuple(eta)
+        newly_reached = len(self._guidance.reached) - reached_before
+        self._reached_at.extend([stamp] * newly_reached)
+        if self._progress_file and (newly_reached or first):
+            # Before the reference leaves: a node killed after sending it restarts from this progress.
+            write_progress(self._progress_file, MissionProgressFile(
+                self._mission, self._first_pose, tuple(self._reached_at)))
         reference = reference_data(y_ref, stamp)
         self._last = (stamp, reference)
         self._reference.publish(reference)
-        if self._start_enu is None:
-            self._start_enu = ned_to_enu(eta[:3])
-        newly_reached = len(self._guidance.reached) - reached_before
-        self._reached_at.extend([stamp] * newly_reached)
         if newly_reached or first:
             self._status.publish(self._mission_status(stamp))
         if stamp // 1_000_000_000 != self._second:
@@ -115,7 +129,9 @@ class GuidanceNode(Node):
         """The mission's picture on /auv/markers (auv_msgs_py.ros.markers): when it changes, and each second."""
         self._markers.publish(mission_markers(
             [wp.name for wp in self._mission.waypoints], self._mission.positions_enu(),
-            self._guidance.params.sphere_of_acceptance, stamp, self._start_enu, self._guidance.active, los_point_enu))
+            self._guidance.params.sphere_of_acceptance, stamp,
+            None if self._first_pose is None else ned_to_enu(self._first_pose[:3]), self._guidance.active,
+            los_point_enu))
 
     def _mission_status(self, stamp):
         """Active waypoint, reached waypoints with their times, and the active leg (map)."""
@@ -151,7 +167,7 @@ class GuidanceNode(Node):
         self._guidance.set_mission(mission.positions_ned())
         self._reached_at = []
         self._last = None
-        self._start_enu = None
+        self._first_pose = None         # the next odometry starts the new mission (and rewrites the progress file)
         self._waypoints.publish(path_msg(mission.positions_enu(), stamp_ns(msg.header.stamp)))
         self._publish_markers(stamp_ns(msg.header.stamp))
         self.get_logger().info(f"mission replaced from {WAYPOINTS}: {len(points)} waypoints")

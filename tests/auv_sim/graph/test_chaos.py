@@ -139,10 +139,13 @@ def test_a_killed_mpc_is_respawned_counted_and_the_mission_completes(tmp_path, s
 
 
 def test_a_killed_guidance_carries_on_its_mission_and_the_trajectory_is_unchanged(tmp_path, domain_id, paper_run):
-    """Guidance killed three times during the paper's mission (after 30, 90 and 150 s of sim
-    time: the later kills past waypoints A and B) is respawned with the mission's progress; the
-    lockstep loop waits for it, so the run flies the plain loop's trajectory bit for bit."""
-    kill_after_commands = (300, 900, 1500)          # MPC commands in the bag, 0.1 s of sim time each
+    """Guidance killed three times during the paper's mission (after 30, 70 and 120 s of sim
+    time: the later kills past waypoints A and B, reached at 54.2 and 98.2 s) carries on from the
+    progress it kept; the lockstep loop waits for it, so the run flies the plain loop's trajectory
+    bit for bit. The bag's counts lag the loop under load (by 30 s of sim time seen here), so the
+    last kill is well before the mission's end (186.4 s); the worst moment for a kill is
+    auv_guidance's test_guidance_node."""
+    kill_after_commands = (300, 700, 1200)          # MPC commands in the bag, 0.1 s of sim time each
     process, bag, out, tmpdir = start_run(tmp_path, domain_id, "--processes", "--t-max", 600)
     seen = set()
     try:

@@ -99,8 +99,8 @@ class LosGuidance:
     def resume(self, first_pose_ned, reached_count):
         """Continue the mission as a guidance that started at `first_pose_ned` (eta of its first
         update) and has reached the first `reached_count` waypoints: the same legs, the same
-        active waypoint (core.progress)."""
-        if not 0 <= reached_count < len(self.waypoints):
+        active waypoint (core.progress); all of them: the mission complete, holding the destination."""
+        if not 0 <= reached_count <= len(self.waypoints):
             raise ValueError(f"{reached_count} waypoints reached of {len(self.waypoints)}")
         self._plan_legs(np.array(first_pose_ned[:3], dtype=float), float(first_pose_ned[5]))
         self.reached = list(range(reached_count))

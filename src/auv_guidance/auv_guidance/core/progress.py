@@ -1,40 +1,56 @@
-"""A mission's progress, carried across a restart of the guidance node.
+"""A mission's progress, kept by the guidance node so that a restarted one carries on.
 
 A guidance node that dies mid-mission loses where it was: started again from its parameters
-alone (the launcher's respawn), it would fly the mission from the first waypoint. The
-launcher knows the progress (from /auv/mission_status and the odometry) and hands it to
-the new node as a small YAML file named by `guidance.resume_file`:
+alone (the launcher's respawn), it would fly the mission from the first waypoint. So the node
+keeps its progress in the small YAML file `guidance.progress_file` names, and a node started
+with that file present carries on from it:
 
+    waypoints:                                    # the mission being flown, ENU map [m]
+      - {name: A, x: 20.0, y: 40.0, z: -16.0}     # (the configured one, or its replacement)
     first_pose_ned: [x, y, z, phi, theta, psi]    # the mission's first odometry [m, rad]
     reached_at_ns: [t_1, ..., t_k]                # sim time waypoints 1..k were reached [ns]
 
-The legs are planned again from the same first pose (each leg's pitch and yaw, eq. (8), are
-chained from it) and waypoint k+1 is active, so the restarted guidance gives, sample for
-sample, the reference the first one would have given.
+The node rewrites the file at a mission's first sample and at each sample that reaches a
+waypoint, before that sample's reference leaves it: whatever the moment a node is killed,
+the file holds the progress behind every reference anyone has received. The legs are planned
+again from the same first pose (each leg's pitch and yaw, eq. (13), are chained from it) and
+waypoint k+1 is active, so the restarted guidance gives, sample for sample, the reference the
+first one would have given. A progress heard by a listener instead (/auv/mission_status) can
+lag the references by any amount under load, and a restart from it flew back to a waypoint
+already reached.
 """
 
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import yaml
 
+from auv_guidance.core.mission import Mission, mission_from_points
 from auv_msgs_py.core.params import ConfigError, read_yaml
 
-KEYS = ("first_pose_ned", "reached_at_ns")
+KEYS = ("waypoints", "first_pose_ned", "reached_at_ns")
 
 
 @dataclass(frozen=True)
 class MissionProgressFile:
+    mission: Mission            # the mission being flown
     first_pose_ned: tuple       # (x, y, z, phi, theta, psi) of the mission's first odometry, NED [m, rad]
     reached_at_ns: tuple        # sim time at which each of the first k waypoints was reached [ns]
 
 
-def read_progress(path, waypoint_count):
-    """The progress in `path` for a mission of `waypoint_count` waypoints; ConfigError naming
-    the file and the field on anything else."""
+def read_progress(path):
+    """The progress in `path`; ConfigError naming the file and the field on anything else."""
     data = read_yaml(path)
     if not isinstance(data, dict) or set(data) != set(KEYS):
         raise ConfigError(f"{path}: expected a mapping with exactly {', '.join(KEYS)}")
+    entries = data["waypoints"]
+    if not isinstance(entries, list) or not all(isinstance(e, dict) and set(e) == {"name", "x", "y", "z"}
+                                                for e in entries):
+        raise ConfigError(f"{path}: waypoints: expected a list of {{name, x, y, z}}, got {entries!r}")
+    mission = mission_from_points([(e["x"], e["y"], e["z"]) for e in entries], source=str(path),
+                                  names=[str(e["name"]) for e in entries])         # MissionError names the entry
     pose = data["first_pose_ned"]
     if (not isinstance(pose, list) or len(pose) != 6
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pose)):
@@ -45,13 +61,21 @@ def read_progress(path, waypoint_count):
                                                  for t in reached)
             or reached != sorted(reached)):
         raise ConfigError(f"{path}: reached_at_ns: expected non-decreasing sim times >= 0 [ns], got {reached!r}")
-    if len(reached) >= waypoint_count:
+    if len(reached) > len(mission.waypoints):
         raise ConfigError(f"{path}: reached_at_ns: {len(reached)} waypoint(s) reached of a mission of "
-                          f"{waypoint_count}: nothing is left to resume")
-    return MissionProgressFile(tuple(float(v) for v in pose), tuple(reached))
+                          f"{len(mission.waypoints)}")
+    return MissionProgressFile(mission, tuple(float(v) for v in pose), tuple(reached))
 
 
 def write_progress(path, progress: MissionProgressFile):
-    """Write `progress` for read_progress (floats exactly: YAML keeps their repr)."""
-    path.write_text(yaml.safe_dump({"first_pose_ned": [float(v) for v in progress.first_pose_ned],
-                                    "reached_at_ns": [int(t) for t in progress.reached_at_ns]}))
+    """Write `progress` for read_progress, whole or not at all: a node killed while it writes
+    leaves the file it had (the new one is renamed over it). Floats exactly: YAML keeps their repr."""
+    path = Path(path)
+    text = yaml.safe_dump({
+        "waypoints": [{"name": wp.name, **dict(zip("xyz", map(float, wp.position_enu)))}
+                      for wp in progress.mission.waypoints],
+        "first_pose_ned": [float(v) for v in progress.first_pose_ned],
+        "reached_at_ns": [int(t) for t in progress.reached_at_ns]}, sort_keys=False)
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(text)
+    os.replace(partial, path)

@@ -159,9 +159,9 @@ PARAMETERS = {
     "guidance.random_mission.min_leg_m": _number("shortest leg of a random mission", "m", 0.1, 1e4),
     "guidance.random_mission.max_turn_deg": _number("largest turn between consecutive legs", "deg", 0.0, 180.0),
     "guidance.random_mission.max_climb_deg": _number("largest flight-path angle of a leg", "deg", 0.0, 90.0),
-    "guidance.resume_file": Declared("text", "a restarted guidance's progress (auv_guidance.core.progress; the "
-                                     "launcher writes it when it respawns the node); empty: the mission from its "
-                                     "first waypoint"),
+    "guidance.progress_file": Declared("text", "where the guidance node keeps its mission's progress "
+                                       "(auv_guidance.core.progress): written as it flies, read when it starts, so "
+                                       "a restarted node carries on; empty: none kept"),
     "guidance.circle_of_acceptance_m": _number("LOS circle of acceptance rho_c", "m", 1e-3, 1e3),
     "guidance.sphere_of_acceptance_m": _number("waypoint sphere of acceptance rho_s", "m", 1e-3, 1e3),
     "guidance.max_pitch_reference_deg": _number("limit on |theta_p|", "deg", 0.1, 85.0),

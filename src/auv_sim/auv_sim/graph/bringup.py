@@ -24,7 +24,6 @@ from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
-from auv_guidance.core.progress import MissionProgressFile, write_progress
 from auv_guidance.guidance_node import GuidanceNode
 from auv_mpc.mpc_node import MpcNode
 from auv_msgs_py.core.frames import ned_to_enu
@@ -39,6 +38,7 @@ from auv_sim.recording.recorder import Recorder
 from auv_sim.sil.scenario import Scenario
 
 NODE_EXECUTABLES = ("plant_node", "guidance_node", "mpc_node")
+GUIDANCE_PROGRESS_FILE = "guidance-progress.yaml"     # in the nodes' working directory
 STALL_TIMEOUT_S = 30.0      # wall time without a new sample before a run is given up
 # Wall time without one more of the last samples before they are given up (and counted missing):
 # four graphs at once on two cores can starve a monitor for seconds, and a sample that comes late
@@ -164,7 +164,8 @@ class Supervisor:
     (SIGINT to each group, a bounded wait, then SIGTERM, then SIGKILL). It keeps the nodes'
     parameter file and logs (in `workdir`) until every node is gone. A node that dies is
     respawned with the same command (as `ros2 launch` does with `respawn`), up to
-    MAX_RESPAWNS times per node.
+    MAX_RESPAWNS times per node; guidance's command names a progress file in `workdir`, which
+    the node keeps and a respawned one carries on from.
     """
 
     MAX_RESPAWNS = 100
@@ -182,6 +183,8 @@ class Supervisor:
             sim_time = "false" if executable == "plant_node" else "true"
             self._commands[executable] = [_command(executable), "--ros-args", "--params-file", str(params_file),
                                           "-p", f"use_sim_time:={sim_time}"]
+        # Guidance keeps its mission's progress here, so that a respawned one carries on (auv_guidance.core.progress).
+        self._commands["guidance_node"] += ["-p", f"guidance.progress_file:={self._workdir / GUIDANCE_PROGRESS_FILE}"]
         self.processes, self.respawns = {}, dict.fromkeys(NODE_EXECUTABLES, 0)
         self._exited = []           # processes reported dead (reaped, kept for their group)
         self._logs = []
@@ -192,13 +195,12 @@ class Supervisor:
             self.stop()             # a failure while spawning stops what was started
             raise
 
-    def _start(self, executable, parameters=()):
+    def _start(self, executable):
         log = open(self._workdir / f"{executable}.log", "a")
         self._logs.append(log)
-        overrides = [argument for name, value in parameters for argument in ("-p", f"{name}:={value}")]
         try:
             self.processes[executable] = subprocess.Popen(
-                self._commands[executable] + overrides, env=self._env, stdout=log, stderr=subprocess.STDOUT,
+                self._commands[executable], env=self._env, stdout=log, stderr=subprocess.STDOUT,
                 start_new_session=True)
         except OSError as exc:
             raise GraphFailure(f"cannot start {executable}: {exc}") from exc
@@ -212,13 +214,13 @@ class Supervisor:
             self._exited.append(self.processes.pop(name))
         return dead
 
-    def respawn(self, executable, parameters=()):
-        """Start a dead node again, with `parameters` ((name, value) pairs) over the graph's;
-        GraphFailure once it has been respawned MAX_RESPAWNS times."""
+    def respawn(self, executable):
+        """Start a dead node again, with the same command; GraphFailure once it has been
+        respawned MAX_RESPAWNS times."""
         if self.respawns[executable] >= self.MAX_RESPAWNS:
             raise GraphFailure(f"{executable} died {self.respawns[executable] + 1} times")
         self.respawns[executable] += 1
-        self._start(executable, parameters)
+        self._start(executable)
 
     def file(self, name):
         """A path in the nodes' working directory (kept until every node is gone)."""
@@ -344,42 +346,8 @@ class Graph:
                 raise GraphFailure(f"{said}: the plant owns the graph's state and time, the run ends\n"
                                    + self.supervisor.log_tail(executable))
             print(f"auv-sil: {said}; respawned", file=sys.stderr)
-            self.supervisor.respawn(executable, self._resume_parameters(executable))
+            self.supervisor.respawn(executable)
             self.monitor.fault("node_restarts", f"{executable} respawned", {"node": executable})
-
-    def _resume_parameters(self, executable):
-        """What a respawned node needs to carry on rather than start over: guidance its mission's
-        progress (auv_guidance.core.progress), from the monitor's mission status and the odometry
-        of the mission's first sample. The plant and the MPC start from the graph's current state
-        as they are. The monitor first takes what the dead node sent before it died (drain)."""
-        if executable != "guidance_node":
-            return ()
-        self._drain()
-        monitor = self.monitor
-        mission = tuple(map(tuple, self.scenario.mission.positions_enu()))
-        current = [p for p in monitor.progress if tuple(map(tuple, p.waypoints_enu)) == mission]
-        why = ("it had not reported its mission yet" if not monitor.progress else
-               "its mission was replaced over /auv/waypoints" if not current or current[-1] is not monitor.progress[-1]
-               else "its mission was complete" if current[-1].complete
-               else "the odometry of the mission's first sample is missing" if current[0].stamp not in monitor.states
-               else None)
-        if why:
-            print(f"auv-sil: guidance_node starts its mission from the first waypoint: {why}", file=sys.stderr)
-            return ()
-        eta, _ = monitor.states[current[0].stamp]
-        path = self.supervisor.file(f"guidance-progress-{self.supervisor.respawns[executable] + 1}.yaml")
-        write_progress(path, MissionProgressFile(tuple(eta), tuple(stamp for _, stamp in current[-1].reached)))
-        return (("guidance.resume_file", str(path)),)
-
-    def _drain(self, quiet_s=0.25, limit_s=3.0):
-        """Spin until the monitor has heard nothing new for `quiet_s` (at most `limit_s`): a dead
-        node's last messages, still in the readers' queues, are taken before its state is read."""
-        deadline = time.monotonic() + limit_s
-        heard, since = sum(self.monitor.heard.values()), time.monotonic()
-        while time.monotonic() - since < quiet_s and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.05)
-            if (now := sum(self.monitor.heard.values())) != heard:
-                heard, since = now, time.monotonic()
 
     def caught_up(self, stop):
         """The monitor holds every sample up to `stop`, and the recorder every message the monitor

@@ -60,9 +60,10 @@ class Scenario:
 
 def read_guidance(section: Section, start_enu):
     """(LOS parameters, mission file or None for a random mission, mission) from `guidance.*`."""
-    if section.text("resume_file"):
-        raise ConfigError("guidance.resume_file: the progress of a restarted guidance node (its launcher writes "
-                          "it); a run starts its mission at t_0, leave it empty")
+    if section.text("progress_file"):
+        raise ConfigError(f"guidance.progress_file: {section.text('progress_file')!r}: a run starts its mission at "
+                          "t_0 (`auv-sil run --processes` keeps a respawned guidance's progress in a file of its "
+                          "own); leave it empty")
     mission, path = read_mission(section, start_enu)
     return LosParameters.from_section(section), path, mission
 

@@ -96,8 +96,8 @@ def run_id(preset, overrides):
     parameters = json.loads(_preset_parameters(preset))
     deep_merge(parameters, nest(overrides))
     # A restarted guidance node's state, never a run's parameter (load_scenario refuses one): left
-    # out, so that a campaign made before it was declared keeps its ids.
-    parameters.get("guidance", {}).pop("resume_file", None)
+    # out, so that a campaign made before it was declared (as resume_file, then progress_file) keeps its ids.
+    parameters.get("guidance", {}).pop("progress_file", None)
     mission = parameters.get("guidance", {}).get("mission_file")
     path = mission_file_path(mission) if isinstance(mission, str) else None
     mission_digest = _file_digest(str(path)) if path is not None and path.is_file() else None
