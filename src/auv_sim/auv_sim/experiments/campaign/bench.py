@@ -42,7 +42,7 @@ def campaign_benchmark(runs=24, worker_counts=(1, 2), report=print):
             "mean_run_s": inside_runs / len(rows),
             "overhead_per_run_ms": 1e3 * (count * outcome.flying_time_s - inside_runs) / len(rows),
             "overhead_fraction": (count * outcome.flying_time_s - inside_runs) / (count * outcome.flying_time_s),
-            "peak_rss_per_worker_mb": max(outcome.worker_peak_rss_mb),
+            "peak_rss_per_worker_mib": max(outcome.worker_peak_rss_mib),
         }
         results["workers"][count] = figures
         report(f"{count} worker(s): {figures['runs_per_min']:.1f} runs/min")
@@ -59,11 +59,11 @@ def campaign_benchmark(runs=24, worker_counts=(1, 2), report=print):
 def format_campaign_results(results):
     lines = [f"Campaign engine, {results['runs']} paper missions (tuned preset) per cluster size:",
              "| workers | runs/min | mean run [s] | overhead per run [ms] | overhead | start-up [s] | "
-             "peak memory per worker [MB] |", "|---|---|---|---|---|---|---|"]
+             "peak memory per worker [MiB] |", "|---|---|---|---|---|---|---|"]
     for count, f in sorted(results["workers"].items()):
         lines.append(f"| {count} | {f['runs_per_min']:.1f} | {f['mean_run_s']:.2f} | {f['overhead_per_run_ms']:.0f} | "
                      f"{100 * f['overhead_fraction']:.1f} % | {f['start_up_s']:.1f} | "
-                     f"{f['peak_rss_per_worker_mb']:.0f} |")
+                     f"{f['peak_rss_per_worker_mib']:.0f} |")
     if "scaling_efficiency" in results:
         lines.append(f"scaling efficiency {100 * results['scaling_efficiency']:.0f} %")
     lines.append(f"projection: {PROJECTED_RUNS} runs in {results['projection_10k_runs_h']:.1f} h at the best rate")

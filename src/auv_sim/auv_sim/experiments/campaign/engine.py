@@ -71,7 +71,7 @@ class CampaignOutcome:
     wall_time_s: float
     addresses: tuple = ()   # the scheduler's and the workers' addresses, when runs were flown
     flying_time_s: float = 0.0          # first batch submitted to last batch written, s
-    worker_peak_rss_mb: tuple = ()      # each worker process's peak resident memory, MiB (experiments.memory)
+    worker_peak_rss_mib: tuple = ()      # each worker process's peak resident memory, MiB (experiments.memory)
 
 
 def batch_size_for(missing, workers):
@@ -298,6 +298,6 @@ def run_campaign(spec, out, workers=None, scheduler=None, dashboard=False, batch
                                       getattr(exc, "signum", signal.SIGINT)) from None
         display.close()
         outcome.flying_time_s = time.monotonic() - flying
-        outcome.worker_peak_rss_mb = tuple(client.run(peak_rss_mib).values())
+        outcome.worker_peak_rss_mib = tuple(client.run(peak_rss_mib).values())
     outcome.wall_time_s = time.monotonic() - started
     return outcome
