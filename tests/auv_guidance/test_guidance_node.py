@@ -1,24 +1,29 @@
 """The guidance node keeps its mission's progress so that a restarted one carries on: the file
-holds the progress behind a reference before that reference leaves, so a node killed at the
-worst moment (its reference of the sample that reached a waypoint sent, nothing else) is
-followed by one that sends, sample for sample, the same bytes as the uninterrupted node."""
+holds the progress behind everything the node has sent before it is sent, so a node killed at
+the worst moment (its reference of the sample that reached a waypoint sent, nothing else; a
+replacement mission taken and announced, no sample of it flown) is followed by one that sends,
+sample for sample, the same bytes as the uninterrupted node."""
 
 import pytest
 import rclpy
 from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+import auv_guidance.guidance_node
+from auv_guidance.core.mission import mission_from_points
 from auv_guidance.core.progress import read_progress
 from auv_guidance.guidance_node import GuidanceNode
 from auv_msgs_py.core.params import ConfigError
-from auv_msgs_py.ros.conversions import sample_ns
-from auv_msgs_py.ros.qos import INPUT_QOS, STREAM_QOS
-from auv_msgs_py.ros.topics import ODOM, REFERENCE
+from auv_msgs_py.ros.conversions import path_msg, sample_ns
+from auv_msgs_py.ros.qos import INPUT_QOS, LATCHED_QOS, STREAM_QOS
+from auv_msgs_py.ros.topics import ODOM, REFERENCE, WAYPOINTS
 from auv_msgs_py.ros.wire import odometry_data, read_odometry, read_reference
 from auv_sim.graph.bringup import ros_parameters
+
+REPLACEMENT_ENU = [(5.0, 5.0, -3.0), (10.0, 20.0, -5.0)]
 
 
 class Driver(Node):
@@ -38,81 +43,158 @@ class Driver(Node):
         sent = []
         for stamp, odometry in samples:
             self._odometry.publish(odometry)
-            for _ in range(2000):
-                if stamp in self.references:
-                    break
-                executor.spin_once(timeout_sec=0.01)
+            spin(executor, lambda stamp=stamp: stamp in self.references)
             sent.append(self.references.pop(stamp, None))
         return sent
 
+    def replace_mission(self, executor, guidance, points):
+        """A replacement mission on /auv/waypoints from an operator's tool that then exits (its
+        latched Path gone with it); True once guidance took it."""
+        operator = Node("operator", context=self.context)
+        executor.add_node(operator)
+        operator.create_publisher(Path, WAYPOINTS, LATCHED_QOS).publish(path_msg(points, 0))
+        taken = spin(executor, lambda: [tuple(p) for p in guidance._mission.positions_enu()] == points)
+        executor.remove_node(operator)
+        operator.destroy_node()
+        return taken
+
+
+def spin(executor, done, limit=2000):
+    for _ in range(limit):
+        if done():
+            return True
+        executor.spin_once(timeout_sec=0.01)
+    return done()
+
+
+class Harness:
+    """A context and executor with the driver; guidance nodes started and killed on it."""
+
+    def __init__(self, domain_id, scenario):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.driver = Driver(self.context)
+        self.executor.add_node(self.driver)
+        self._parameters = ros_parameters(scenario)
+
+    def guidance(self, progress_file=None):
+        parameters = {**self._parameters, "guidance.progress_file": str(progress_file or "")}
+        node = GuidanceNode(context=self.context,
+                            parameter_overrides=[Parameter(n, value=v) for n, v in parameters.items()])
+        self.executor.add_node(node)
+        assert spin(self.executor, lambda: node.count_subscribers(ODOM) >= 1 and node.count_publishers(ODOM) >= 1
+                    and self.driver.count_publishers(REFERENCE) >= 1)
+        return node
+
+    def kill(self, node):
+        self.executor.remove_node(node)
+        node.destroy_node()
+
+    def close(self):
+        self.executor.shutdown()
+        rclpy.try_shutdown(context=self.context)
+
 
 @pytest.fixture
-def graph(domain_id):
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    executor = SingleThreadedExecutor(context=context)
+def harness(domain_id, paper_scenario):
+    harness = Harness(domain_id, paper_scenario)
     try:
-        yield context, executor
+        yield harness
     finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        harness.close()
+
+
+@pytest.fixture(scope="module")
+def samples_and_switch(paper_run, paper_scenario):
+    """The paper run's odometry for the first 40 samples after waypoint A, and the sample that reached A."""
+    log, _ = paper_run
+    dt = paper_scenario.sample_time
+    switch = int(round(next(time for index, time in log.reached if index == 0) / dt))
+    return [(sample_ns(k, dt), odometry_data(log.eta[k], log.nu[k], sample_ns(k, dt)))
+            for k in range(switch + 40)], switch
 
 
 def test_a_guidance_killed_after_the_reference_that_reached_a_waypoint_is_carried_on_exactly(
-        graph, paper_run, paper_scenario, tmp_path):
-    context, executor = graph
-    log, _ = paper_run
+        harness, samples_and_switch, paper_scenario, tmp_path):
+    samples, switch = samples_and_switch
     dt = paper_scenario.sample_time
-    reached_a = next(time for index, time in log.reached if index == 0)
-    switch = int(round(reached_a / dt))                 # the sample that reached waypoint A
-    samples = [(sample_ns(k, dt), odometry_data(log.eta[k], log.nu[k], sample_ns(k, dt)))
-               for k in range(switch + 40)]
     progress_file = tmp_path / "progress.yaml"
-
-    def guidance(**extra):
-        parameters = {**ros_parameters(paper_scenario), **extra}
-        node = GuidanceNode(context=context, parameter_overrides=[Parameter(n, value=v) for n, v in parameters.items()])
-        executor.add_node(node)
-        return node
-
-    def kill(node):
-        executor.remove_node(node)
-        node.destroy_node()
-
-    driver = Driver(context)
-    executor.add_node(driver)
-    uninterrupted = guidance()
-    expected = driver.fly(executor, samples)
-    kill(uninterrupted)
+    uninterrupted = harness.guidance()
+    expected = harness.driver.fly(harness.executor, samples)
+    harness.kill(uninterrupted)
     assert None not in expected
 
-    first = guidance(**{"guidance.progress_file": str(progress_file)})
-    at_publish = {}                 # what the file held as each reference left the node
+    first = harness.guidance(progress_file)
+    at_publish = []                 # what the file held as each reference left the node
     publish = first._reference.publish
 
     def spy(data):
-        at_publish[len(at_publish)] = read_progress(progress_file)
+        at_publish.append(read_progress(progress_file))
         publish(data)
     first._reference.publish = spy
-    assert driver.fly(executor, samples[:switch + 1]) == expected[:switch + 1]
-    kill(first)                     # right after the reference that reached A: its status may never have left
-    mission = paper_scenario.mission
+    assert harness.driver.fly(harness.executor, samples[:switch + 1]) == expected[:switch + 1]
+    harness.kill(first)             # right after the reference that reached A: its status may never have left
     first_pose = tuple(read_odometry(samples[0][1])[1])       # as the node decoded it
-    assert all(p.mission == mission and p.first_pose_ned == first_pose for p in at_publish.values())
-    assert [len(p.reached_at_ns) for p in at_publish.values()] == [0] * switch + [1]
-    assert at_publish[switch].reached_at_ns == (sample_ns(switch, dt),)
+    assert all(p.mission == paper_scenario.mission and p.first_pose_ned == first_pose for p in at_publish)
+    assert [p.reached_at_ns for p in at_publish] == [()] * switch + [(sample_ns(switch, dt),)]
 
-    restarted = guidance(**{"guidance.progress_file": str(progress_file)})
+    restarted = harness.guidance(progress_file)
     # The plant re-sends the newest sample to a new listener; then the loop goes on.
-    assert driver.fly(executor, samples[switch:]) == expected[switch:]
+    assert harness.driver.fly(harness.executor, samples[switch:]) == expected[switch:]
     assert read_progress(progress_file).reached_at_ns == (sample_ns(switch, dt),)
-    kill(restarted)
+    harness.kill(restarted)
 
 
-def test_a_bad_progress_file_stops_the_node_naming_the_file(graph, paper_scenario, tmp_path):
-    context, _ = graph
+def test_a_guidance_killed_after_taking_a_replacement_mission_flies_the_replacement(
+        harness, samples_and_switch, tmp_path):
+    samples, _ = samples_and_switch
+    uninterrupted = harness.guidance(tmp_path / "uninterrupted.yaml")
+    before = harness.driver.fly(harness.executor, samples[:20])
+    assert harness.driver.replace_mission(harness.executor, uninterrupted, REPLACEMENT_ENU)
+    expected = harness.driver.fly(harness.executor, samples[20:40])
+    harness.kill(uninterrupted)
+
     progress_file = tmp_path / "progress.yaml"
-    progress_file.write_text("waypoints: []\nfirst_pose_ned: [0, 0, 0, 0, 0, 0]\nreached_at_ns: []\n")
-    parameters = {**ros_parameters(paper_scenario), "guidance.progress_file": str(progress_file)}
-    with pytest.raises(ConfigError, match=f"{progress_file}: waypoints: need at least one waypoint"):
-        GuidanceNode(context=context, parameter_overrides=[Parameter(n, value=v) for n, v in parameters.items()])
+    first = harness.guidance(progress_file)
+    assert harness.driver.fly(harness.executor, samples[:20]) == before
+    assert harness.driver.replace_mission(harness.executor, first, REPLACEMENT_ENU)
+    harness.kill(first)             # the replacement announced, none of its samples flown
+    taken = read_progress(progress_file)
+    assert taken.mission == mission_from_points(REPLACEMENT_ENU, source=str(progress_file))
+    assert taken.first_pose_ned is None and taken.reached_at_ns == ()
+    harness.guidance(progress_file)
+    assert harness.driver.fly(harness.executor, samples[20:40]) == expected
+
+
+def test_a_progress_file_that_cannot_be_written_is_reported_and_removed_and_the_mission_flies_on(
+        harness, samples_and_switch, tmp_path, monkeypatch, capfd):
+    samples, switch = samples_and_switch
+    uninterrupted = harness.guidance()
+    expected = harness.driver.fly(harness.executor, samples)
+    harness.kill(uninterrupted)
+    progress_file = tmp_path / "progress.yaml"
+    node = harness.guidance(progress_file)
+    assert harness.driver.fly(harness.executor, samples[:switch]) == expected[:switch]
+    assert progress_file.exists()
+
+    def disk_full(path, progress):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(auv_guidance.guidance_node, "write_progress", disk_full)
+    assert harness.driver.fly(harness.executor, samples[switch:]) == expected[switch:]
+    assert not progress_file.exists()           # a restart flies the mission over, never from a stale point
+    assert f"guidance.progress_file: cannot write {progress_file} (No space left on device)" in capfd.readouterr().err
+    harness.kill(node)
+
+
+@pytest.mark.parametrize("content, message", [
+    ("waypoints: []\nfirst_pose_ned: [0, 0, 0, 0, 0, 0]\nreached_at_ns: []\n",
+     "{file}: waypoints: need at least one waypoint"),
+    (None, "guidance.progress_file: '{file}': its directory does not exist"),
+])
+def test_a_bad_progress_file_stops_the_node_naming_it(harness, tmp_path, content, message):
+    progress_file = tmp_path / "progress.yaml" if content is not None else tmp_path / "nowhere" / "progress.yaml"
+    if content is not None:
+        progress_file.write_text(content)
+    with pytest.raises(ConfigError, match=message.format(file=progress_file)):
+        harness.guidance(progress_file)

@@ -12,6 +12,7 @@ mission's progress in that file, and a node started with the file present (a res
 one before it was (auv_guidance.core.progress).
 """
 
+import contextlib
 import os
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -25,7 +26,7 @@ from auv_guidance.core.mission import MissionError, mission_from_points
 from auv_guidance.core.mission_generator import read_mission
 from auv_guidance.core.progress import MissionProgressFile, read_progress, write_progress
 from auv_msgs_py.core.frames import ned_to_enu
-from auv_msgs_py.core.params import Section
+from auv_msgs_py.core.params import ConfigError, Section
 from auv_msgs_py.ros.conversions import (
     BadMessage,
     MissionProgress,
@@ -62,6 +63,8 @@ class GuidanceNode(Node):
         # A restart (the file is there): carry on the mission the node before this one was flying.
         progress = read_progress(self._progress_file) if self._progress_file and os.path.exists(
             self._progress_file) else None
+        if self._progress_file and not os.path.isdir(os.path.dirname(os.path.abspath(self._progress_file))):
+            raise ConfigError(f"guidance.progress_file: {self._progress_file!r}: its directory does not exist")
         if progress is not None:
             self._mission = progress.mission        # the configured one, or the replacement being flown
         self._guidance = LosGuidance(params, self._mission.positions_ned())
@@ -72,7 +75,7 @@ class GuidanceNode(Node):
         self._markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
         self._first_pose = None         # the mission's first odometry (NED), where its first leg starts
         self._reached_at = []           # stamp at which each reached waypoint was reached
-        if progress is not None:
+        if progress is not None and progress.first_pose_ned is not None:
             self._guidance.resume(progress.first_pose_ned, len(progress.reached_at_ns))
             self._first_pose = progress.first_pose_ned
             self._reached_at = list(progress.reached_at_ns)
@@ -110,10 +113,8 @@ class GuidanceNode(Node):
             self._first_pose = tuple(eta)
         newly_reached = len(self._guidance.reached) - reached_before
         self._reached_at.extend([stamp] * newly_reached)
-        if self._progress_file and (newly_reached or first):
-            # Before the reference leaves: a node killed after sending it restarts from this progress.
-            write_progress(self._progress_file, MissionProgressFile(
-                self._mission, self._first_pose, tuple(self._reached_at)))
+        if newly_reached or first:
+            self._keep_progress()       # before the reference leaves: a node killed after it restarts from here
         reference = reference_data(y_ref, stamp)
         self._last = (stamp, reference)
         self._reference.publish(reference)
@@ -124,6 +125,23 @@ class GuidanceNode(Node):
             progress = self._mission_status(stamp)
             self._diagnostics.publish(stamp, OK, progress.message, {kv.key: kv.value for kv in progress.values})
             self._publish_markers(stamp, tuple(ned_to_enu(y_ref[:3])))     # the LOS point, as the reference carries it
+
+    def _keep_progress(self):
+        """The progress into `guidance.progress_file` (auv_guidance.core.progress). A file that
+        cannot be written is reported and removed: a restart then flies the mission from its first
+        waypoint rather than from a stale point of it."""
+        if self._progress_file is None:
+            return
+        try:
+            write_progress(self._progress_file, MissionProgressFile(
+                self._mission, self._first_pose, tuple(self._reached_at)))
+        except OSError as error:
+            self.get_logger().error(f"guidance.progress_file: cannot write {self._progress_file} "
+                                    f"({error.strerror or error}); a restarted guidance flies its mission "
+                                    "from the first waypoint")
+            with contextlib.suppress(OSError):
+                os.unlink(self._progress_file)
+            self._progress_file = None
 
     def _publish_markers(self, stamp, los_point_enu=None):
         """The mission's picture on /auv/markers (auv_msgs_py.ros.markers): when it changes, and each second."""
@@ -167,7 +185,8 @@ class GuidanceNode(Node):
         self._guidance.set_mission(mission.positions_ned())
         self._reached_at = []
         self._last = None
-        self._first_pose = None         # the next odometry starts the new mission (and rewrites the progress file)
+        self._first_pose = None         # the next odometry starts the new mission
+        self._keep_progress()           # before anyone hears of it: a restarted node flies the new mission
         self._waypoints.publish(path_msg(mission.positions_enu(), stamp_ns(msg.header.stamp)))
         self._publish_markers(stamp_ns(msg.header.stamp))
         self.get_logger().info(f"mission replaced from {WAYPOINTS}: {len(points)} waypoints")

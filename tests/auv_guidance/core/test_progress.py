@@ -23,6 +23,14 @@ def test_progress_round_trips_exactly(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["progress.yaml"]
 
 
+def test_a_mission_not_started_round_trips(tmp_path):
+    """A replacement taken, its first sample to come: no first pose yet."""
+    progress = MissionProgressFile(MISSION, None, ())
+    path = tmp_path / "progress.yaml"
+    write_progress(path, progress)
+    assert read_progress(path) == progress
+
+
 def test_a_write_that_fails_leaves_the_progress_before_it(tmp_path, monkeypatch):
     path = tmp_path / "progress.yaml"
     before = MissionProgressFile(MISSION, (0.0,) * 6, ())
@@ -47,6 +55,7 @@ def test_a_write_that_fails_leaves_the_progress_before_it(tmp_path, monkeypatch)
     (WAYPOINTS + POSE + "reached_at_ns: [5, 3]\n", "reached_at_ns: expected non-decreasing"),
     (WAYPOINTS + POSE + "reached_at_ns: [1.5]\n", "reached_at_ns: expected non-decreasing"),
     (WAYPOINTS + POSE + "reached_at_ns: [1, 2, 3]\n", "3 waypoint.s. reached of a mission of 2"),
+    (WAYPOINTS + "first_pose_ned: null\nreached_at_ns: [1]\n", "reached by a mission not started"),
     ("[unclosed\n", "not valid YAML"),
 ])
 def test_a_bad_progress_file_is_refused_naming_the_field(tmp_path, text, message):

@@ -7,12 +7,14 @@ with that file present carries on from it:
 
     waypoints:                                    # the mission being flown, ENU map [m]
       - {name: A, x: 20.0, y: 40.0, z: -16.0}     # (the configured one, or its replacement)
-    first_pose_ned: [x, y, z, phi, theta, psi]    # the mission's first odometry [m, rad]
+    first_pose_ned: [x, y, z, phi, theta, psi]    # the mission's first odometry [m, rad]; null:
+                                                  # a replacement whose first sample is to come
     reached_at_ns: [t_1, ..., t_k]                # sim time waypoints 1..k were reached [ns]
 
-The node rewrites the file at a mission's first sample and at each sample that reaches a
-waypoint, before that sample's reference leaves it: whatever the moment a node is killed,
-the file holds the progress behind every reference anyone has received. The legs are planned
+The node rewrites the file when a replacement mission arrives (before it publishes it), at a
+mission's first sample and at each sample that reaches a waypoint (before that sample's
+reference leaves it): whatever the moment a node is killed, the file holds the progress
+behind everything anyone has heard from it. The legs are planned
 again from the same first pose (each leg's pitch and yaw, eq. (13), are chained from it) and
 waypoint k+1 is active, so the restarted guidance gives, sample for sample, the reference the
 first one would have given. A progress heard by a listener instead (/auv/mission_status) can
@@ -35,9 +37,10 @@ KEYS = ("waypoints", "first_pose_ned", "reached_at_ns")
 
 @dataclass(frozen=True)
 class MissionProgressFile:
-    mission: Mission            # the mission being flown
-    first_pose_ned: tuple       # (x, y, z, phi, theta, psi) of the mission's first odometry, NED [m, rad]
-    reached_at_ns: tuple        # sim time at which each of the first k waypoints was reached [ns]
+    mission: Mission                # the mission being flown
+    first_pose_ned: tuple | None    # (x, y, z, phi, theta, psi) of the mission's first odometry, NED [m, rad];
+                                    # None before it (a replacement mission just taken)
+    reached_at_ns: tuple            # sim time at which each of the first k waypoints was reached [ns]
 
 
 def read_progress(path):
@@ -52,10 +55,10 @@ def read_progress(path):
     mission = mission_from_points([(e["x"], e["y"], e["z"]) for e in entries], source=str(path),
                                   names=[str(e["name"]) for e in entries])         # MissionError names the entry
     pose = data["first_pose_ned"]
-    if (not isinstance(pose, list) or len(pose) != 6
+    if pose is not None and (not isinstance(pose, list) or len(pose) != 6
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pose)):
-        raise ConfigError(f"{path}: first_pose_ned: expected 6 finite numbers (x y z [m], phi theta psi [rad]), "
-                          f"got {pose!r}")
+        raise ConfigError(f"{path}: first_pose_ned: expected 6 finite numbers (x y z [m], phi theta psi [rad]) "
+                          f"or null, got {pose!r}")
     reached = data["reached_at_ns"]
     if (not isinstance(reached, list) or not all(isinstance(t, int) and not isinstance(t, bool) and t >= 0
                                                  for t in reached)
@@ -64,7 +67,9 @@ def read_progress(path):
     if len(reached) > len(mission.waypoints):
         raise ConfigError(f"{path}: reached_at_ns: {len(reached)} waypoint(s) reached of a mission of "
                           f"{len(mission.waypoints)}")
-    return MissionProgressFile(mission, tuple(float(v) for v in pose), tuple(reached))
+    if pose is None and reached:
+        raise ConfigError(f"{path}: reached_at_ns: {reached!r} reached by a mission not started (first_pose_ned null)")
+    return MissionProgressFile(mission, None if pose is None else tuple(float(v) for v in pose), tuple(reached))
 
 
 def write_progress(path, progress: MissionProgressFile):
@@ -74,7 +79,7 @@ def write_progress(path, progress: MissionProgressFile):
     text = yaml.safe_dump({
         "waypoints": [{"name": wp.name, **dict(zip("xyz", map(float, wp.position_enu)))}
                       for wp in progress.mission.waypoints],
-        "first_pose_ned": [float(v) for v in progress.first_pose_ned],
+        "first_pose_ned": None if progress.first_pose_ned is None else [float(v) for v in progress.first_pose_ned],
         "reached_at_ns": [int(t) for t in progress.reached_at_ns]}, sort_keys=False)
     partial = path.with_name(path.name + ".partial")
     partial.write_text(text)

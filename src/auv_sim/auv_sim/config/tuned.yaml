@@ -44,7 +44,7 @@
     guidance:
       mission_file: missions/paper.yaml    # a mission auv_guidance ships (or an absolute path)
       mission_seed: 0                  # 0: the mission file; n > 0: the random mission of seed n
-      progress_file: ''                # kept for a restarted guidance (`auv-sil run` names one)
+      progress_file: ''                # for a respawned guidance (`auv-sil run --processes` names one)
       random_mission:                  # not in the paper: missions for robustness campaigns
         waypoints: 4
         box_min_m: [0.0, 0.0, -20.0]   # ENU map, like the paper's mission envelope

@@ -218,13 +218,10 @@ class Supervisor:
         """Start a dead node again, with the same command; GraphFailure once it has been
         respawned MAX_RESPAWNS times."""
         if self.respawns[executable] >= self.MAX_RESPAWNS:
-            raise GraphFailure(f"{executable} died {self.respawns[executable] + 1} times")
+            raise GraphFailure(f"{executable} died {self.respawns[executable] + 1} times; its last words:\n"
+                               + self.log_tail(executable))
         self.respawns[executable] += 1
         self._start(executable)
-
-    def file(self, name):
-        """A path in the nodes' working directory (kept until every node is gone)."""
-        return self._workdir / name
 
     def stop(self, spin=None):
         """Stop every node in order; `spin()` keeps the launcher's own nodes listening meanwhile."""
