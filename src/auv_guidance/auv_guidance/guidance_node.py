@@ -60,11 +60,11 @@ class GuidanceNode(Node):
         self._mission, path = read_mission(section, start_enu)
         params = LosParameters.from_section(section)
         root.finish()
+        if self._progress_file and not os.path.isdir(os.path.dirname(os.path.abspath(self._progress_file))):
+            raise ConfigError(f"guidance.progress_file: {self._progress_file!r}: its directory does not exist")
         # A restart (the file is there): carry on the mission the node before this one was flying.
         progress = read_progress(self._progress_file) if self._progress_file and os.path.exists(
             self._progress_file) else None
-        if self._progress_file and not os.path.isdir(os.path.dirname(os.path.abspath(self._progress_file))):
-            raise ConfigError(f"guidance.progress_file: {self._progress_file!r}: its directory does not exist")
         if progress is not None:
             self._mission = progress.mission        # the configured one, or the replacement being flown
         self._guidance = LosGuidance(params, self._mission.positions_ned())
@@ -113,12 +113,13 @@ class GuidanceNode(Node):
             self._first_pose = tuple(eta)
         newly_reached = len(self._guidance.reached) - reached_before
         self._reached_at.extend([stamp] * newly_reached)
-        if newly_reached or first:
+        progressed = newly_reached or first
+        if progressed:
             self._keep_progress()       # before the reference leaves: a node killed after it restarts from here
         reference = reference_data(y_ref, stamp)
         self._last = (stamp, reference)
         self._reference.publish(reference)
-        if newly_reached or first:
+        if progressed:
             self._status.publish(self._mission_status(stamp))
         if stamp // 1_000_000_000 != self._second:
             self._second = stamp // 1_000_000_000

@@ -60,8 +60,9 @@ class Scenario:
 
 def read_guidance(section: Section, start_enu):
     """(LOS parameters, mission file or None for a random mission, mission) from `guidance.*`."""
-    if section.text("progress_file"):
-        raise ConfigError(f"guidance.progress_file: {section.text('progress_file')!r}: a run starts its mission at "
+    progress_file = section.text("progress_file")
+    if progress_file:
+        raise ConfigError(f"guidance.progress_file: {progress_file!r}: a run starts its mission at "
                           "t_0 (`auv-sil run --processes` keeps a respawned guidance's progress in a file of its "
                           "own); leave it empty")
     mission, path = read_mission(section, start_enu)
