@@ -6,15 +6,15 @@
 # meets: waves, a plant that differs from the controller's model, an ocean current, noisy and
 # late navigation, weaker thrusters, and other missions (README "Robustness").
 # auv-sil campaign src/auv_sim/auv_sim/config/campaigns/robustness.yaml --out campaigns/robustness
-# `runs: 512` keeps the first 128 samples (Sobol' keeps its first samples; powers of two keep
-# it balanced) and flies the rest.
+# 512 samples per variant (Sobol' keeps its first samples as `runs` grows, and a power of two
+# keeps it balanced), 3584 runs.
 #
 # Every variant flies the physical vehicle (inertias about the CG, vehicle.inertia_about): the
 # model-error scales then act on I_c and a PD added mass, so no draw of the box gives an M that is
 # not positive definite or nearly singular (README "Robustness"). The MPCs solve on DAQP (exact,
 # and faster than OSQP here).
 preset: tuned
-runs: 128
+runs: 512
 seed: 2026
 sampling: sobol
 t_max_s: 600
