@@ -44,6 +44,9 @@ CLI_CASES = {
     "t_max below one sample": (["run", "--t-max", "1e-9", "--no-record"], "t_max"),
     "negative domain id": (["run", "--domain-id", "-1", "--no-record"], "--domain-id"),
     "domain id beyond 232": (["run", "--domain-id", "300", "--no-record"], "--domain-id"),
+    "echo on a domain beyond 232": (["echo", "/auv/odom", "--domain-id", "233"], "--domain-id"),
+    "record on a negative domain": (["record", "--bag", "x", "--domain-id", "-1"], "--domain-id"),
+    "play on a domain that is no number": (["bag", "play", "x", "--domain-id", "one"], "--domain-id"),
     "negative seed": (["simulate", "--seed", "-1"], "waves.seed"),
     # The launcher keeps a respawned guidance's progress in a file of its own; a run's file would be resumed.
     "a run given a guidance progress file": (["run", "--no-record", "--set", "guidance.progress_file=/tmp/p.yaml"],

@@ -1,24 +1,11 @@
 """`auv-sil`: the project's command line.
 
-    auv-sil simulate --preset paper [--no-waves] [--seed N] [--rho-c X] [--t-max S] [--set KEY=VALUE ...]
-                     [--json FILE]
-    auv-sil run      --preset paper [--processes] [--bag NAME | --no-record] [--foxglove] [same options]
-    auv-sil report   BAG_DIR
-    auv-sil record   [TOPIC ...] --bag NAME
-    auv-sil echo     TOPIC
-    auv-sil bag      info BAG | play BAG [--rate R] [--topics T ...] [--clock] | recover BAG
-    auv-sil study    [--seeds N] [--jobs J] [--set KEY=VALUE ...] --out DIR
-    auv-sil campaign SPEC.yaml --out DIR [--workers N | --scheduler tcp://HOST:PORT] [--audit K]
-    auv-sil bench    [--json FILE] | --campaign [--runs N]
-    auv-sil --version                 # the version, then the environment block (commit, libraries, OS, CPU)
-
 `simulate` runs the plain loop; `run` runs the same scenario through the ROS 2 graph,
-records it to bags/ and makes its report. `record` and `echo` are the pip-only user's
-`ros2 bag record` and `ros2 topic echo`.
-Exit status: 0 mission complete (or done) with no fault, 3 complete with faults (printed),
-1 mission not complete, 2 bad input, 128 + N when stopped by signal N (130 SIGINT, 143 SIGTERM,
-129 SIGHUP).
-campaign: 3 an audited row differed, 130 interrupted (finished batches kept).
+records it to bags/ and makes its report; `report` makes it again from a bag; `record`, `echo`
+and `bag info|play|recover` are the pip-only user's `ros2 bag record`, `ros2 topic echo` and
+`ros2 bag info|play|reindex`; `study` and `campaign` fly many runs on Dask; `bench` times it all.
+Every command and option is in `build_parser()` (the documentation's CLI reference is generated
+from it), every exit status in EXIT_STATUSES.
 """
 
 import argparse
@@ -44,6 +31,20 @@ MAX_DOMAIN_ID = 232         # the largest ROS_DOMAIN_ID Fast DDS maps to ports
 EXIT_SIGNAL_BASE = 128      # + the signal's number, as a shell reports a process a signal ended
 # auv-sil campaign: an audited row differed through the ROS graph (stopped by a signal: 128 + the signal).
 EXIT_AUDIT_FAILED = 3
+# What each exit status means: `auv-sil --help` and the documentation's outcome reference show this table.
+EXIT_STATUSES = {
+    EXIT_COMPLETE: "mission complete, no fault (a command other than run/simulate: done)",
+    EXIT_FAULTS: "mission complete with faults (printed on the `faults` line); `campaign --audit`: an audited "
+                 "row differed through the ROS graph",
+    EXIT_INCOMPLETE: "mission not complete (the JSON says why, under `failure`): t_max, a diverged or dead plant, a "
+                     "stalled graph; a graph that failed before its first samples leaves `mission_complete: false`, "
+                     "`failure` and the faults counted by then",
+    EXIT_BAD_INPUT: "bad input: a message naming the field or path and the value, never a traceback",
+    EXIT_SIGNAL_BASE + signal.SIGINT: "stopped by SIGINT (Ctrl-C): the graph stopped in order, the bag finalized, "
+                                      "the report written; a campaign keeps its finished batches",
+    EXIT_SIGNAL_BASE + signal.SIGTERM: "stopped by SIGTERM: as SIGINT",
+    EXIT_SIGNAL_BASE + signal.SIGHUP: "stopped by SIGHUP: as SIGINT",
+}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -82,6 +83,17 @@ def _finite_float(text):
     return value
 
 
+def _domain_id(text):
+    """--domain-id: a ROS_DOMAIN_ID Fast DDS can map to ports, refused at once otherwise."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or not 0 <= value <= MAX_DOMAIN_ID:
+        raise argparse.ArgumentTypeError(f"expected 0..{MAX_DOMAIN_ID} (ROS_DOMAIN_ID), got {text!r}")
+    return value
+
+
 def _add_set_option(command, help_text):
     command.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_options",
                          help=help_text)
@@ -104,7 +116,9 @@ def _add_scenario_options(command):
 
 
 def build_parser():
-    parser = _Parser(prog="auv-sil", description="Path-following minimax MPC of the Naminow-D AUV.")
+    parser = _Parser(prog="auv-sil", description="Path-following minimax MPC of the Naminow-D AUV.",
+                     epilog="exit status: " + "; ".join(f"{status} {text.split(':')[0].split(' (')[0]}"
+                                                        for status, text in EXIT_STATUSES.items()))
     parser.add_argument("--version", action=_Version)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sim = commands.add_parser("simulate", help="run a preset in the plain loop (no ROS)")
@@ -114,7 +128,7 @@ def build_parser():
     _add_scenario_options(run)
     run.add_argument("--processes", action="store_true",
                      help="run the three nodes as separate OS processes (default: one executor)")
-    run.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID of the graph (default: the environment's)")
+    run.add_argument("--domain-id", type=_domain_id, help="ROS_DOMAIN_ID of the graph (default: the environment's)")
     run.add_argument("--bag", help="bag name under bags/ (default: <preset>-<seed>-<time>)")
     run.add_argument("--no-record", action="store_true", help="do not record the run")
     run.add_argument("--foxglove", action="store_true", help="stream every topic live to the Foxglove app")
@@ -127,11 +141,11 @@ def build_parser():
     record = commands.add_parser("record", help="record topics of a running graph until Ctrl-C")
     record.add_argument("topics", nargs="*", help="topics to record (default: every topic of the graph)")
     record.add_argument("--bag", required=True, help="bag directory to create (a name goes under bags/)")
-    record.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
+    record.add_argument("--domain-id", type=_domain_id, help="ROS_DOMAIN_ID (default: the environment's)")
     record.set_defaults(handler=_record)
     echo = commands.add_parser("echo", help="print a topic's messages as YAML until Ctrl-C")
     echo.add_argument("topic")
-    echo.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
+    echo.add_argument("--domain-id", type=_domain_id, help="ROS_DOMAIN_ID (default: the environment's)")
     echo.add_argument("--count", type=int, help="stop after this many messages")
     echo.set_defaults(handler=_echo)
     study = commands.add_parser("study", help="the paper's claims over wave seeds, presets and rho_c (a campaign)")
@@ -143,14 +157,14 @@ def build_parser():
                            "repeatable")
     study.set_defaults(handler=_study)
     campaign = commands.add_parser("campaign", help="many runs on Dask from a spec: rows, statistics, report")
-    campaign.add_argument("spec", type=Path, help="the campaign spec (YAML; README, Campaigns)")
+    campaign.add_argument("spec", type=Path, help="the campaign spec (YAML; docs/campaigns.md)")
     campaign.add_argument("--out", type=Path, required=True, help="campaign directory (resumable)")
     where = campaign.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
     where.add_argument("--scheduler", help="an existing Dask scheduler, tcp://HOST:PORT")
     campaign.add_argument("--audit", type=int, default=0, metavar="K",
                           help="replay K random rows through the lockstep ROS graph; fail if any differs")
-    campaign.add_argument("--domain-id", type=int,
+    campaign.add_argument("--domain-id", type=_domain_id,
                           help="ROS_DOMAIN_ID of the audit's graph (default: the environment's)")
     campaign.add_argument("--batch-size", type=int, help="runs per Dask task (default: chosen from the runs to do)")
     campaign.add_argument("--dashboard", action="store_true", help="serve the Dask dashboard on 127.0.0.1:8787")
@@ -158,7 +172,7 @@ def build_parser():
     _add_bag_commands(commands)
     bench = commands.add_parser("bench", help="MPC, plant and SIL speed against a cvxpy baseline (needs .[bench])")
     bench.add_argument("--json", type=Path, help="write the figures here as JSON")
-    bench.add_argument("--domain-id", type=int, default=90, help="first ROS_DOMAIN_ID the graph runs use")
+    bench.add_argument("--domain-id", type=_domain_id, default=90, help="first ROS_DOMAIN_ID the graph runs use")
     bench.add_argument("--campaign", action="store_true",
                        help="instead: the campaign engine on 1 and 2 local workers (runs/min, overhead, memory)")
     bench.add_argument("--runs", type=int, default=24, help="--campaign: paper missions per cluster size")
@@ -181,7 +195,7 @@ def _add_bag_commands(commands):
                       help="publish /clock with each message's log time (the recorded /clock is then not played)")
     play.add_argument("--wait-for-subscribers", action="store_true",
                       help="start only when every played topic has a subscriber (at most 30 s)")
-    play.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
+    play.add_argument("--domain-id", type=_domain_id, help="ROS_DOMAIN_ID (default: the environment's)")
     play.set_defaults(handler=_bag_play)
     recover = tools.add_parser("recover", help="rewrite a killed recorder's bag into a complete one")
     recover.add_argument("bag", type=Path, help="a bag directory (metadata.yaml and .mcap)")
@@ -314,8 +328,6 @@ def _run(args):
     if scenario.controller.oracle:
         raise ConfigError("controller.oracle: true (the controller given the true plant and current) is simulated "
                           "in the plain loop (auv-sil simulate, campaigns) only; the graph's MPC knows its model")
-    if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
-        raise ConfigError(f"--domain-id: expected 0..{MAX_DOMAIN_ID} (ROS_DOMAIN_ID), got {args.domain_id}")
     # From here on SIGINT, SIGTERM and SIGHUP end the run in order: the graph stopped, the bag
     # finalized, the report written, then the exit status 128 + the signal.
     live = _live_server(args)
@@ -392,12 +404,14 @@ def _recover_bag(args):
 
 def _record(args):
     from auv_sim.recording.bag import BagError, BagWriter
-    from auv_sim.recording.tools import record
+    from auv_sim.recording.recorder import NODE_NAME
+    from auv_sim.recording.tools import record, topic_name
+    topics = [topic_name(topic, "TOPIC", NODE_NAME) for topic in args.topics]     # before the bag is made
     try:
         bag = BagWriter(bag_directory(args.bag))
     except BagError as exc:
         raise ConfigError(f"--bag: {exc}") from exc
-    return record(bag, args.topics, args.domain_id)
+    return record(bag, topics, args.domain_id)
 
 
 def _study(args):
@@ -488,7 +502,7 @@ def _bench(args):
 
 def _echo(args):
     from auv_sim.recording.tools import echo
-    return echo(args.topic, args.domain_id, args.count)
+    return echo(args.topic, args.domain_id, args.count)     # refuses a bad TOPIC or --count before ROS starts
 
 
 def main(argv=None):

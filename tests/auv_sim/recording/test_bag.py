@@ -115,13 +115,200 @@ def test_bag_reads_back_with_rosbags(published_bag):
     assert seen[LATCHED][0].poses[1].pose.position.z == -6.0
 
 
+def rosbag2_records(path):
+    """The (name, metadata) of every Metadata record of an MCAP file."""
+    with open(path, "rb") as stream:
+        return [(m.name, m.metadata) for m in make_reader(stream).iter_metadata()]
+
+
 def test_a_finished_bag_carries_rosbag2s_metadata_record(published_bag):
-    with open(bag_file(published_bag), "rb") as stream:
-        records = [(m.name, m.metadata) for m in make_reader(stream).iter_metadata()]
-    assert [name for name, _ in records] == ["rosbag2"]
+    records = rosbag2_records(bag_file(published_bag))
+    assert [(name, list(metadata)) for name, metadata in records] == [("rosbag2", ["serialized_metadata"])]
     embedded = yaml.safe_load(records[0][1]["serialized_metadata"])
-    assert embedded == yaml.safe_load((published_bag / "metadata.yaml").read_text())
-    assert embedded["rosbag2_bagfile_information"]["message_count"] == 3 * COUNT + 1
+    # rosbag2_storage_mcap writes the BagMetadata's fields at the top (metadata.yaml has them wrapped).
+    assert embedded == yaml.safe_load((published_bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert "rosbag2_bagfile_information" not in embedded
+    assert embedded["message_count"] == 3 * COUNT + 1
+
+
+# Decoding the record as rosbag2 does on its jazzy branch: get_metadata() in
+# rosbag2_storage_mcap/src/mcap_storage.cpp loads `serialized_metadata` and decodes it with
+# YAML::convert<BagMetadata>::decode (rosbag2_storage/include/rosbag2_storage/yaml.hpp; the QoS in
+# rosbag2_storage/src/rosbag2_storage/qos.cpp). Written from that source, not from our writer: each
+# field that decode reads must be there, of the YAML type it reads it as.
+QOS_POLICIES = {   # rmw's policy strings (rmw/src/qos_string_conversions.c) and rosbag2's "unknown"
+    "history": {"system_default", "keep_last", "keep_all", "unknown"},
+    "reliability": {"system_default", "reliable", "best_effort", "best_available", "unknown"},
+    "durability": {"system_default", "transient_local", "volatile", "best_available", "unknown"},
+    "liveliness": {"system_default", "automatic", "manual_by_topic", "best_available", "unknown"},
+}
+
+
+def _field(node, key, kind):
+    assert isinstance(node, dict) and key in node, f"{key} missing from {node!r}"
+    value = node[key]
+    if kind is int:     # as<int> / as<uint64_t>: an integer scalar (YAML's bool is not one)
+        assert isinstance(value, int) and not isinstance(value, bool), f"{key}: {value!r} is not an integer"
+    else:
+        assert isinstance(value, kind), f"{key}: {value!r} is not a {kind.__name__}"
+    return value
+
+
+def _unsigned(node, key):
+    value = _field(node, key, int)
+    assert value >= 0, f"{key}: {value} is negative (read as uint64_t)"
+    return value
+
+
+def _nanoseconds(node, key):            # convert<std::chrono::nanoseconds>
+    return _unsigned(_field(node, key, dict), "nanoseconds")
+
+
+def _time_point(node, key):             # convert<time_point<high_resolution_clock>>
+    return _unsigned(_field(node, key, dict), "nanoseconds_since_epoch")
+
+
+def _qos(node):                         # convert<rclcpp::QoS>::decode, version 9: policies as strings
+    for policy, names in QOS_POLICIES.items():
+        assert _field(node, policy, str) in names, (policy, node[policy])
+    _field(node, "depth", int)
+    for duration in ("deadline", "lifespan", "liveliness_lease_duration"):      # convert<rmw_time_t>
+        _unsigned(_field(node, duration, dict), "sec")
+        _unsigned(node[duration], "nsec")
+    _field(node, "avoid_ros_namespace_conventions", bool)
+
+
+def jazzy_decode(text):
+    """The BagMetadata rosbag2 (Jazzy) decodes from a `serialized_metadata` text, as a dict."""
+    node = yaml.safe_load(text)
+    assert isinstance(node, dict)
+    version = _field(node, "version", int)          # node["version"].as<int>(), at the top level
+    decoded = {"version": version, "storage_identifier": _field(node, "storage_identifier", str),
+               "duration": _nanoseconds(node, "duration"), "starting_time": _time_point(node, "starting_time"),
+               "message_count": _unsigned(node, "message_count"), "topics": []}
+    for entry in _field(node, "topics_with_message_count", list):
+        topic = _field(entry, "topic_metadata", dict)
+        decoded["topics"].append({"name": _field(topic, "name", str), "type": _field(topic, "type", str),
+                                  "serialization_format": _field(topic, "serialization_format", str),
+                                  "message_count": _unsigned(entry, "message_count")})
+        if version >= 9:        # a sequence of QoS maps
+            for qos in _field(topic, "offered_qos_profiles", list):
+                _qos(qos)
+        elif version >= 4:      # a YAML text of that sequence
+            _field(topic, "offered_qos_profiles", str)
+        if version >= 7:
+            decoded["topics"][-1]["type_description_hash"] = _field(topic, "type_description_hash", str)
+    decoded["relative_file_paths"] = _field(node, "relative_file_paths", list)
+    assert all(isinstance(path, str) for path in decoded["relative_file_paths"])
+    if version >= 3:
+        decoded["compression"] = (_field(node, "compression_format", str), _field(node, "compression_mode", str))
+    if version >= 5:
+        decoded["files"] = [{"path": _field(entry, "path", str), "starting_time": _time_point(entry, "starting_time"),
+                             "duration": _nanoseconds(entry, "duration"),
+                             "message_count": _unsigned(entry, "message_count")}
+                            for entry in _field(node, "files", list)]
+    if version >= 6:
+        custom = node.get("custom_data") or {}       # a null node decodes as an empty map
+        assert isinstance(custom, dict)
+        assert all(isinstance(k, str) and isinstance(v, str) for k, v in custom.items()), custom
+        decoded["custom_data"] = custom
+    if version >= 8:
+        decoded["ros_distro"] = _field(node, "ros_distro", str)
+    return decoded
+
+
+def mcap_contents(path):
+    """What the MCAP file holds, read with the mcap library: messages per topic, their log times,
+    each topic's type, the Statistics record."""
+    with open(path, "rb") as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        counts, times = {}, []
+        for _, channel, message in reader.iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            times.append(message.log_time)
+    types = {channel.topic: summary.schemas[channel.schema_id].name for channel in summary.channels.values()}
+    return counts, times, types, summary.statistics
+
+
+@pytest.fixture(scope="module")
+def recovered_bag(tmp_path_factory):
+    """A writer's bag left unfinished (as a killed recorder leaves it), then `recover`ed: ROS-free;
+    (directory, messages kept: those of its complete chunks)."""
+    from auv_msgs_py.ros.wire import clock_data
+    from auv_sim.recording.bag import recover
+    bag = BagWriter(tmp_path_factory.mktemp("bags") / "unfinished", chunk_size=256)
+    bag.add_topic("/clock", "rosgraph_msgs/msg/Clock", "transient_local")
+    bag.add_topic("/never", "rosgraph_msgs/msg/Clock")
+    for i in range(50):
+        bag.write("/clock", clock_data(3_000_000_000 + i * 100_000_000), 3_000_000_000 + i * 100_000_000)
+    bag._stream.close()          # killed: no summary, no footer, no record
+    assert not read_messages(bag.path)[1]
+    kept, complete = recover(bag.directory)
+    assert not complete and 0 < kept < 50
+    return bag.directory, kept
+
+
+@pytest.mark.parametrize("which", ["recorded", "recovered"])
+def test_the_rosbag2_record_decodes_by_jazzys_rules_and_agrees_with_the_file(which, published_bag, recovered_bag):
+    directory = published_bag if which == "recorded" else recovered_bag[0]
+    path = bag_file(directory)
+    records = [metadata for name, metadata in rosbag2_records(path) if name == "rosbag2"]
+    assert len(records) == 1 and set(records[0]) == {"serialized_metadata"}
+    decoded = jazzy_decode(records[0]["serialized_metadata"])
+    assert decoded["version"] == yaml.safe_load((directory / "metadata.yaml").read_text())[
+        "rosbag2_bagfile_information"]["version"] == 9
+    assert decoded["storage_identifier"] == "mcap" and decoded["ros_distro"] == "jazzy"
+    assert decoded["compression"] == ("", "")         # chunks are compressed in MCAP, not the file by rosbag2
+    assert decoded["relative_file_paths"] == [path.name]
+    counts, times, types, statistics = mcap_contents(path)
+    topics = {t["name"]: t for t in decoded["topics"]}
+    assert set(topics) == set(types)
+    for name, topic in topics.items():
+        assert topic["type"] == types[name] and topic["serialization_format"] == "cdr"
+        assert topic["message_count"] == counts.get(name, 0)
+        assert topic["type_description_hash"].startswith("RIHS01_")
+    assert decoded["message_count"] == sum(t["message_count"] for t in decoded["topics"]) == len(times) > 0
+    assert decoded["starting_time"] == min(times) and decoded["duration"] == max(times) - min(times)
+    assert decoded["files"] == [{"path": path.name, "starting_time": min(times), "duration": max(times) - min(times),
+                                 "message_count": len(times)}]
+    # What rosbag2's reader takes from the Statistics record instead says the same.
+    assert statistics.message_count == len(times)
+    assert (statistics.message_start_time, statistics.message_end_time) == (min(times), max(times))
+    if which == "recovered":
+        kept = recovered_bag[1]
+        assert topics["/clock"]["message_count"] == kept and topics["/never"]["message_count"] == 0
+        assert decoded["starting_time"] == 3_000_000_000 and decoded["duration"] == (kept - 1) * 100_000_000
+
+
+def test_a_bag_with_the_old_wrapped_record_still_reads(tmp_path, monkeypatch):
+    """Bags made before the record took rosbag2's form carry it wrapped, as metadata.yaml is;
+    nothing of ours reads the record, so `bag info`, the readers and `bag recover` take them as
+    before, and recover writes rosbag2's form."""
+    from auv_msgs_py.ros.wire import clock_data
+    from auv_sim.recording import bag as bag_module
+    from auv_sim.recording.bag import recover
+    from auv_sim.recording.bag_tools import summarize
+    monkeypatch.setattr(bag_module, "serialized_metadata", bag_module.metadata_yaml)   # the old writer
+    bag = BagWriter(tmp_path / "old")
+    bag.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+    for i in range(5):
+        bag.write("/clock", clock_data(i * 100_000_000), i * 100_000_000)
+    bag.close()
+    monkeypatch.undo()
+    (record,) = [m for name, m in rosbag2_records(bag.path) if name == "rosbag2"]
+    assert set(yaml.safe_load(record["serialized_metadata"])) == {"rosbag2_bagfile_information"}
+    for target in (bag.directory, bag.path):
+        summary = summarize(target)
+        assert summary.complete and summary.message_count == 5 and summary.end_ns == 400_000_000
+    assert main(["bag", "info", str(bag.directory)]) == 0
+    messages, complete = read_messages(bag.path)
+    assert complete and [m.log_time for m in messages] == [i * 100_000_000 for i in range(5)]
+    with AnyReader([bag.directory]) as reader:
+        assert reader.message_count == 5
+    assert recover(bag.directory) == (5, True)
+    (record,) = [m for name, m in rosbag2_records(bag.path) if name == "rosbag2"]
+    assert jazzy_decode(record["serialized_metadata"])["message_count"] == 5
 
 
 def test_bag_layout_and_schemas_are_rosbag2s(published_bag):
@@ -200,6 +387,33 @@ def test_a_report_made_elsewhere_keeps_the_runs_environment_and_adds_its_own(tmp
     del custom["environment"]
     (bag.directory / "metadata.yaml").write_text(yaml.safe_dump(metadata, sort_keys=False))
     assert load_run(bag.directory)[0].environment is None
+
+
+@pytest.mark.parametrize("rho_s", [1.5, None])
+def test_the_3d_path_figure_has_one_scale_on_every_axis(rho_s, short_mission):
+    """One metre is as long along x, y and z (a sphere of acceptance drawn round), in ENU as before."""
+    import matplotlib.pyplot as plt
+
+    from auv_sim.recording.report import path_3d_figure
+    from auv_sim.sil.simulation import simulate
+    log = simulate(short_run(short_mission, t_max_s=5.0))
+    fig = path_3d_figure(log, rho_s)
+    try:
+        fig.canvas.draw()           # as it is saved: any autoscaling done
+        (ax,) = fig.axes
+        ranges = np.array([np.ptp(ax.get_xlim3d()), np.ptp(ax.get_ylim3d()), np.ptp(ax.get_zlim3d())])
+        metre = ranges / np.asarray(ax.get_box_aspect())
+        assert np.all(np.abs(metre / metre[0] - 1.0) <= 1e-9), metre
+        assert ax.get_zlabel() == "z (up) [m]" and ax.get_xlabel() == "x (east) [m]"
+        assert not any(axis.get_inverted() for axis in (ax.xaxis, ax.yaxis, ax.zaxis))
+        # The data (ENU: the waypoints' z is minus their depth) and the spheres are inside the limits.
+        reach = rho_s or 0.0
+        for waypoint in log.waypoints_ned:
+            east, north, up = waypoint[1], waypoint[0], -waypoint[2]
+            for value, (low, high) in zip((east, north, up), (ax.get_xlim3d(), ax.get_ylim3d(), ax.get_zlim3d())):
+                assert low <= value - reach and value + reach <= high
+    finally:
+        plt.close(fig)
 
 
 def test_incomplete_run_log_times_are_sim_time_and_it_reports(tmp_path, short_mission, domain_id):
@@ -327,6 +541,49 @@ def test_echo_prints_a_topic_as_yaml(short_mission, domain_id):
     output, errors = echo.communicate(timeout=30)
     assert echo.returncode == 0, errors
     assert "name: /guidance" in output and "key: active" in output and output.rstrip().endswith("---")
+
+
+@pytest.fixture
+def no_ros(monkeypatch):
+    """rclpy.init and Node made to fail the test: a refusal must come before ROS starts (no
+    discovery wait, no node)."""
+    def started(*args, **kwargs):
+        raise AssertionError("ROS was started before the input was refused")
+    monkeypatch.setattr(rclpy, "init", started)
+    monkeypatch.setattr(Node, "__init__", started)
+
+
+BAD_TOPIC_OR_COUNT = {
+    "not a name": (["echo", "not a topic!"], "TOPIC: expected a ROS 2 topic name, got 'not a topic!' (topic name "
+                                             "must not contain characters other than alphanumerics"),
+    "negative count": (["echo", "--count", "-1", "/auv/odometry"], "--count: expected at least 1, got -1"),
+    "zero count": (["echo", "/auv/odometry", "--count", "0"], "--count: expected at least 1, got 0"),
+    "repeated slash": (["echo", "/auv//odom"], "TOPIC: expected a ROS 2 topic name, got '/auv//odom' (topic name "
+                                               "must not contain repeated '/')"),
+    "trailing slash": (["echo", "/auv/odom/"], "got '/auv/odom/' (topic name must not end with a forward slash)"),
+    "token from a digit": (["echo", "/auv/2odom"], "got '/auv/2odom' (topic name token must not start with a number)"),
+    "unbalanced brace": (["echo", "/auv/{node"], "got '/auv/{node' (topic name must not have unmatched"),
+    "empty": (["echo", ""], "got '' (topic name must not be empty string)"),
+    "record: not a name": (["record", "/auv/odom", "bad topic", "--bag", "refused"],
+                           "TOPIC: expected a ROS 2 topic name, got 'bad topic'"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_TOPIC_OR_COUNT)
+def test_echo_and_record_refuse_a_bad_topic_or_count_before_ros_starts(case, no_ros, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    argv, named = BAD_TOPIC_OR_COUNT[case]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("auv-sil: error: ") and named in err and err.count("\n") == 1, err
+    assert not (tmp_path / "bags").exists()         # record made no bag either
+
+
+def test_a_relative_topic_name_is_the_root_namespaces():
+    from auv_sim.recording.tools import ECHO_NODE, topic_name
+    assert topic_name("auv/odom", "TOPIC", ECHO_NODE) == "/auv/odom"
+    assert topic_name("/auv/odom", "TOPIC", ECHO_NODE) == "/auv/odom"
+    assert topic_name("~/odom", "TOPIC", ECHO_NODE) == f"/{ECHO_NODE}/odom"
 
 
 @pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM])

@@ -9,7 +9,11 @@ read_messages() reads such a file up to its last complete chunk, and recover() r
 into a complete one. metadata.yaml is valid from the start (topics, types and QoS as soon as
 a topic is added; counts rewritten every METADATA_PERIOD_S), so a killed writer's bag still
 lists its topics; at the end the MCAP file also carries rosbag2's own Metadata record
-(name `rosbag2`, key `serialized_metadata`: the same YAML), as rosbag2_storage_mcap writes it.
+(name `rosbag2`, key `serialized_metadata`), as rosbag2_storage_mcap (Jazzy) writes it: the same
+BagMetadata fields, but at the top level of the document, where metadata.yaml has them under
+`rosbag2_bagfile_information` (rosbag2 reads the record back with `node["version"]` at the top).
+Bags written before that change carry the record wrapped as metadata.yaml is; nothing here reads
+the record (metadata.yaml and the file's own records are what the readers use), so they read alike.
 """
 
 import json
@@ -33,6 +37,7 @@ DELIMITER = "=" * 80 + "\n"
 METADATA_PERIOD_S = 1.0     # wall time between rewrites of metadata.yaml while recording
 ROSBAG2_METADATA = "rosbag2"  # the MCAP Metadata record rosbag2_storage_mcap writes, and its key
 SERIALIZED_METADATA_KEY = "serialized_metadata"
+BAGFILE_INFORMATION = "rosbag2_bagfile_information"     # metadata.yaml's one top-level key
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
               "int32", "uint32", "int64", "uint64", "string", "wstring"}
 FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
@@ -189,23 +194,26 @@ class BagWriter:
             return
         self.closed = True
         try:
-            self._writer.add_metadata(ROSBAG2_METADATA, {SERIALIZED_METADATA_KEY: self._metadata_text()})
+            record = serialized_metadata(self._metadata())     # rosbag2's form: not metadata.yaml's wrapping
+            self._writer.add_metadata(ROSBAG2_METADATA, {SERIALIZED_METADATA_KEY: record})
             self._writer.finish()
         finally:
             self._stream.close()
             self.write_metadata()
 
-    def _metadata_text(self):
+    def _metadata(self):
         topics = [(t.name, t.type_name, t.durability, t.count) for t in self._topics.values()]
-        return metadata_yaml(self.path.name, topics, self._first, self._last, self.custom_data)
+        return bag_metadata(self.path.name, topics, self._first, self._last, self.custom_data)
 
     def write_metadata(self):
-        (self.directory / "metadata.yaml").write_text(self._metadata_text())
+        (self.directory / "metadata.yaml").write_text(metadata_yaml(self._metadata()))
         self._metadata_written = time.monotonic()
 
 
-def metadata_yaml(file_name, topics, first, last, custom_data):
-    """metadata.yaml of a one-file bag: topics as (name, type, durability, count); times in ns."""
+def bag_metadata(file_name, topics, first, last, custom_data):
+    """rosbag2's BagMetadata of a one-file bag, as the mapping its YAML encoding makes (Jazzy's
+    rosbag2_storage/yaml.hpp, version 9: fields in its order, offered_qos_profiles a list of
+    mappings): topics as (name, type, durability, count); times in ns."""
     start = first or 0
     duration = (last - first) if first is not None else 0
     total = sum(count for *_, count in topics)
@@ -221,7 +229,19 @@ def metadata_yaml(file_name, topics, first, last, custom_data):
             "files": [{"path": file_name, "starting_time": {"nanoseconds_since_epoch": start},
                        "duration": {"nanoseconds": duration}, "message_count": total}],
             "custom_data": {k: str(v) for k, v in custom_data.items()}, "ros_distro": ROS_DISTRO}
-    return yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False)
+    return info
+
+
+def metadata_yaml(info):
+    """metadata.yaml's text: the BagMetadata under `rosbag2_bagfile_information`, as rosbag2's
+    MetadataIo writes the file."""
+    return yaml.safe_dump({BAGFILE_INFORMATION: info}, sort_keys=False)
+
+
+def serialized_metadata(info):
+    """The `serialized_metadata` of the MCAP `rosbag2` record: the BagMetadata's fields at the top
+    level, as rosbag2_storage_mcap's update_metadata writes them (no wrapping key)."""
+    return yaml.safe_dump(info, sort_keys=False)
 
 
 def recover(directory):
@@ -270,11 +290,11 @@ def recover(directory):
             topics = [(channel.topic, schemas[channel.schema_id].name if channel.schema_id in schemas else "",
                        _durability(channel), counts[old]) for old, channel in channels.items()]
             times = [m.log_time for m in messages]
-            text = metadata_yaml(path.name, topics, min(times, default=None), max(times, default=None), custom)
-            writer.add_metadata(ROSBAG2_METADATA, {SERIALIZED_METADATA_KEY: text})
+            info = bag_metadata(path.name, topics, min(times, default=None), max(times, default=None), custom)
+            writer.add_metadata(ROSBAG2_METADATA, {SERIALIZED_METADATA_KEY: serialized_metadata(info)})
             writer.finish()
         os.replace(temporary, path)
-        (directory / "metadata.yaml").write_text(text)
+        (directory / "metadata.yaml").write_text(metadata_yaml(info))
     except OSError as exc:
         temporary.unlink(missing_ok=True)
         raise BagError(f"{directory}: cannot rewrite the bag ({exc.strerror or exc})") from exc
@@ -300,7 +320,7 @@ class BagMessage:
 def read_metadata(directory):
     path = Path(directory) / "metadata.yaml"
     try:
-        return yaml.safe_load(path.read_text())["rosbag2_bagfile_information"]
+        return yaml.safe_load(path.read_text())[BAGFILE_INFORMATION]
     except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
         raise BagError(f"{directory}: not a rosbag2 bag (no readable metadata.yaml)") from exc
 

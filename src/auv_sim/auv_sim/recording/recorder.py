@@ -21,12 +21,13 @@ from auv_msgs_py.ros.wire import later_clock
 from auv_sim.recording.bag import BagWriter
 
 DISCOVERY_PERIOD_S = 0.5
+NODE_NAME = "recorder"      # the recorder node's name, in the root namespace
 
 
 class Recorder(Node):
 
     def __init__(self, bag: BagWriter, topics=None, **kwargs):
-        super().__init__("recorder", **kwargs)
+        super().__init__(NODE_NAME, **kwargs)
         self.bag = bag
         self.failure = None
         self._wanted = list(topics) if topics else list(TOPIC_TYPES)

@@ -75,23 +75,18 @@ def make_report(directory):
     return metrics
 
 
-def _figures(log, rho_s, directory):
+def _pyplot():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    return plt
 
-    series = log.arrays()
-    t, path, waypoints = series["time"], ned_to_enu(series["eta"][:, :3]), ned_to_enu(log.waypoints_ned)
-    t_in = t[:len(series["tau"])]
-    figures = {}
 
-    def save(name, title, fig):
-        fig.suptitle(title)
-        fig.tight_layout()
-        fig.savefig(directory / name, dpi=DPI)
-        plt.close(fig)
-        figures[name] = title
-
+def path_3d_figure(log, rho_s):
+    """The 3-D path with the waypoints and their spheres of acceptance, in the map's ENU (z up);
+    one metre is as long on every axis (a sphere is drawn round), the box shaped by the data."""
+    plt = _pyplot()
+    path, waypoints = ned_to_enu(np.asarray(log.eta)[:, :3]), ned_to_enu(log.waypoints_ned)
     fig = plt.figure(figsize=FIGURE_SIZE)
     ax = fig.add_subplot(projection="3d")
     ax.plot(*path.T, label="vehicle path")
@@ -104,9 +99,28 @@ def _figures(log, rho_s, directory):
     ax.set_xlabel("x (east) [m]")
     ax.set_ylabel("y (north) [m]")
     ax.set_zlabel("z (up) [m]")
+    ax.autoscale_view()         # the limits the data call for, before the box is shaped by them
+    ax.set_aspect("equal", adjustable="box")
     ax.legend()
+    return fig
+
+
+def _figures(log, rho_s, directory):
+    plt = _pyplot()
+    series = log.arrays()
+    t, path, waypoints = series["time"], ned_to_enu(series["eta"][:, :3]), ned_to_enu(log.waypoints_ned)
+    t_in = t[:len(series["tau"])]
+    figures = {}
+
+    def save(name, title, fig):
+        fig.suptitle(title)
+        fig.tight_layout()
+        fig.savefig(directory / name, dpi=DPI)
+        plt.close(fig)
+        figures[name] = title
+
     save("path_3d.png", "3-D path with waypoints" + (f" and spheres of acceptance (rho_s = {rho_s:g} m)"
-                                                      if rho_s else ""), fig)
+                                                      if rho_s else ""), path_3d_figure(log, rho_s))
 
     fig, ax = plt.subplots(figsize=FIGURE_SIZE)
     ax.plot(path[:, 0], path[:, 1], label="vehicle path")

@@ -6,17 +6,45 @@ import sys
 
 import rclpy
 import yaml
+from rclpy.exceptions import InvalidTopicNameException
+from rclpy.expand_topic_name import expand_topic_name
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_full_topic_name import validate_full_topic_name
+from rclpy.validate_topic_name import validate_topic_name
 
+from auv_msgs_py.core.params import ConfigError
 from auv_msgs_py.ros.node_support import StopRequest, spin_until
 from auv_msgs_py.ros.qos import INPUT_QOS, LATCHED_QOS
 from auv_msgs_py.ros.topics import LATCHED_TOPICS, TOPIC_TYPES, message_class
 from auv_sim.recording.recorder import Recorder
 
 DISCOVERY_TIMEOUT_S = 10.0
+ECHO_NODE = "auv_sil_echo"      # the echo node's name, in the root namespace
+
+
+def topic_name(text, field, node_name):
+    """`text` as the fully qualified topic name a node `node_name` in the root namespace would use,
+    checked by rcl's own rules (rclpy's validators: no context, no node) before any node exists;
+    a ConfigError naming `field` and the value, with rcl's reason, if it is not a topic name.
+    A relative name ('auv/odom') is the root's ('/auv/odom'), as the node would subscribe to it."""
+    try:
+        validate_topic_name(text)
+        full = expand_topic_name(text, node_name, "/")
+        validate_full_topic_name(full)
+    except (InvalidTopicNameException, ValueError) as exc:
+        reason = str(exc).splitlines()[0].removeprefix("Invalid topic name: ").rstrip(":")
+        raise ConfigError(f"{field}: expected a ROS 2 topic name, got {text!r} ({reason})") from exc
+    return full
+
+
+def check_count(count):
+    """`echo --count`: how many messages to print, at least one (None: until Ctrl-C)."""
+    if count is not None and count < 1:
+        raise ConfigError(f"--count: expected at least 1, got {count}")
+    return count
 
 
 def record(bag, topics, domain_id=None):
@@ -48,10 +76,12 @@ def as_plain_data(msg):
 
 
 def echo(topic, domain_id=None, count=None):
-    """Print each message on `topic` as YAML, `---` between them, until Ctrl-C or `count`."""
+    """Print each message on `topic` as YAML, `---` between them, until Ctrl-C or `count`.
+    A topic that is not a topic name, or a count below one, is refused before ROS starts."""
+    topic, count = topic_name(topic, "TOPIC", ECHO_NODE), check_count(count)
     stop = StopRequest()
     rclpy.init(domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
-    node = Node("auv_sil_echo")
+    node = Node(ECHO_NODE)
     printed = []
     try:
         if not spin_until(node, stop, lambda: topic in dict(node.get_topic_names_and_types()), DISCOVERY_TIMEOUT_S):
