@@ -146,11 +146,13 @@ def test_a_vehicle_off_the_symmetric_pattern_takes_the_matrix_path(paper_run, pa
     assert replay_against_fa43f89(vehicle, paper_scenario, taus, disturbances) <= 1e-12
 
 
+@pytest.mark.parametrize("current", [None, [0.2, 0.1, 0.0]])
 @pytest.mark.parametrize("center_of_gravity", [(-1.378, 0.0, 0.0), (-1.378, 0.0, 0.02)])
-def test_an_integration_step_too_large_is_reported_not_propagated(paper_scenario, center_of_gravity):
-    # Both paths: the scalar one overflows (math raises or gives inf), the array one gives nan.
+def test_an_integration_step_too_large_is_reported_not_propagated(paper_scenario, center_of_gravity, current):
+    # Both paths: the scalar one overflows (math raises or gives inf), the array one gives nan; in a
+    # current too (its terms rotate by the attitude, which math.cos refuses once it is infinite).
     vehicle = Vehicle(replace(paper_scenario.vehicle, center_of_gravity=center_of_gravity))
     plant = Plant(vehicle, 1.0, 1.0, BOUND, nu0=[2.0, 1.0, 1.0, 3.0, 1.0, 1.0])
     with pytest.raises(PlantDiverged, match="integration step 1.0 s is too large"):
         for _ in range(100):
-            plant.step(BOUND)
+            plant.step(BOUND, current=current)

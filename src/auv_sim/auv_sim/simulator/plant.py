@@ -3,7 +3,7 @@
 The control input and the wave force are held over each control sample (zero-order
 hold); inside it the state is advanced in `substeps` RK4 steps. The vehicle is
 stiff (light roll axis coupled to sway and heave), so the integration step is chosen
-by a convergence check (see the README), not by habit. The actuators saturate at
+by a convergence check (docs/replication.md), not by habit. The actuators saturate at
 the input bound: what is applied is the clipped command, and the plant says so.
 """
 
@@ -24,7 +24,40 @@ class PlantDiverged(RuntimeError):
 
 
 class Plant:
-    """State eta (NED) and nu (FRD) of one vehicle, advanced one control sample at a time."""
+    """State eta (NED) and nu (FRD) of one vehicle, advanced one control sample at a time.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The plant's vehicle (with any model error applied).
+    sample_time : float
+        Ts, the control sample [s].
+    integration_step : float
+        The RK4 step h [s]; it must divide Ts into a whole number of steps.
+    input_bound : array_like, shape (6,)
+        The actuators' bound, ``|tau_i| <= input_bound_i``, FRD [N, N m].
+    eta0 : array_like, shape (6,), optional
+        Initial pose, NED position [m] and ZYX angles [rad]; None: zeros.
+    nu0 : array_like, shape (6,), optional
+        Initial body velocity, FRD [m/s, rad/s]; None: zeros.
+
+    Attributes
+    ----------
+    eta : ndarray, shape (6,)
+        Pose, NED position [m] and ZYX angles [rad] (phi and psi wrapped to [-pi, pi)).
+    nu : ndarray, shape (6,)
+        Body velocity over ground, FRD [m/s, rad/s].
+    time : float
+        Sim time, the step count times Ts [s].
+    substeps : int
+        RK4 steps per sample, Ts / h.
+
+    Raises
+    ------
+    ValueError
+        When the integration step is negative or does not divide Ts into a whole number of steps (a
+        step of exactly 0 raises ZeroDivisionError, from Ts / h before that check).
+    """
 
     def __init__(self, vehicle: Vehicle, sample_time, integration_step, input_bound,
                  eta0=None, nu0=None):
@@ -72,7 +105,18 @@ class Plant:
         return np.array(x)
 
     def saturate(self, tau):
-        """The input the actuators can deliver: each axis clipped to the bound."""
+        """The input the actuators can deliver: each axis clipped to the bound.
+
+        Parameters
+        ----------
+        tau : array_like, shape (6,)
+            Commanded generalised force, FRD [N, N m].
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            tau clipped to +-input_bound, FRD [N, N m].
+        """
         return np.clip(tau, -self.input_bound, self.input_bound)
 
     def step(self, tau, disturbance=None, current=None):
@@ -89,6 +133,18 @@ class Plant:
             the relative velocity nu_r = nu - [R^T v_c; 0] (Fossen 2021, Ch. 10): M nu_r' + C(nu_r)
             nu_r + D(nu_r) nu_r + g(eta) = tau, eta' = J(eta) nu_r + [v_c; 0]. None: still water,
             exactly the integration without a current.
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The applied tau, the command clipped to the bound, FRD [N, N m] (the disturbance not
+            included).
+
+        Raises
+        ------
+        PlantDiverged
+            When the state after the sample is not finite; the message says whether an indefinite M
+            (`vehicle.added_mass_sign: authors_code`) or the integration step is to blame.
         """
         applied = self.saturate(np.asarray(tau, dtype=float))
         force = applied if disturbance is None else applied + disturbance
@@ -110,12 +166,7 @@ class Plant:
                     k3 = self._derivative(state + 0.5 * h * k2, force)
                     k4 = self._derivative(state + h * k3, force)
                     state = state + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if current is not None:
-            # The constant term v_c of eta' integrates exactly to v_c Ts (the derivative does not
-            # depend on position); the ground velocity is nu_r + nu_c at the sample's end attitude.
-            state[:3] += current * self.sample_time
-            state[6:9] += rotation_zyx(*state[3:6]).T @ current
-        if not np.all(np.isfinite(state)):
+        if not np.all(np.isfinite(state)):       # before the current's terms: rotation_zyx(inf) raises
             if not self.vehicle.smallest_mass_eigenvalue > 0.0:
                 raise PlantDiverged(
                     f"plant state not finite after t = {self.time:.2f} s: M = M_RB + M_A is indefinite "
@@ -123,7 +174,12 @@ class Plant:
                     "vehicle.added_mass_sign: authors_code), so the dynamics have unstable modes")
             raise PlantDiverged(
                 f"plant state not finite after t = {self.time:.2f} s: the integration step "
-                f"{h} s is too large for this vehicle (see the README's convergence check)")
+                f"{h} s is too large for this vehicle (see the convergence check in docs/replication.md)")
+        if current is not None:
+            # The constant term v_c of eta' integrates exactly to v_c Ts (the derivative does not
+            # depend on position); the ground velocity is nu_r + nu_c at the sample's end attitude.
+            state[:3] += current * self.sample_time
+            state[6:9] += rotation_zyx(*state[3:6]).T @ current
         state[3] = wrap_angle(state[3])
         state[5] = wrap_angle(state[5])
         self.eta, self.nu = state[:6], state[6:]
@@ -138,16 +194,42 @@ class Plant:
         `MM_MPC_Conf.m` (ijimoh200/MPC-for-6DoF-AUVs, Chapter7) replaces the vehicle's velocity
         with the controller's commanded velocity at the top of every sample (`x(:,k) =
         awgn([x(1:6,k); u_],100)`); the plain loop does it with `sil.velocity_feedback: commanded`.
+
+        Parameters
+        ----------
+        nu : array_like, shape (6,)
+            The new body velocity, FRD [m/s, rad/s].
         """
         self.nu = np.array(nu, dtype=float)
 
     def mechanical_energy(self):
+        """Kinetic plus potential energy of the state (Vehicle.kinetic_energy, potential_energy).
+
+        Returns
+        -------
+        float
+            T(nu) + V(eta) [J], V defined up to a constant; nu is the velocity over ground.
+        """
         return self.vehicle.kinetic_energy(self.nu) + self.vehicle.potential_energy(self.eta)
 
 
 @dataclass(frozen=True)
 class PlantSetup:
-    """What `plant.*` says: the integration, the start, and how the plant differs from the model."""
+    """What `plant.*` says: the integration, the start, and how the plant differs from the model.
+
+    Attributes
+    ----------
+    integration_step : float
+        RK4 step [s], dividing Ts.
+    initial_eta : ndarray, shape (6,)
+        Start pose, NED [m] and ZYX angles [rad].
+    model_error : ModelError
+        The plant's vehicle against the nominal one.
+    actuators : ActuatorParameters
+        What the actuators deliver of each command.
+    current : CurrentParameters
+        The ocean current the plant flies in.
+    """
 
     integration_step: float         # RK4 step [s], dividing Ts
     initial_eta: np.ndarray         # start pose, NED [m] and ZYX angles [rad]
@@ -157,7 +239,27 @@ class PlantSetup:
 
 
 def read_plant(section: Section, sample_time):
-    """PlantSetup from `plant.*`."""
+    """PlantSetup from `plant.*`.
+
+    Parameters
+    ----------
+    section : Section
+        The `plant` section of a parameter file: integration_step_s, initial_position_m (map ENU [m]),
+        initial_yaw_deg (ENU heading [deg], level attitude), model_error, actuators, current.
+    sample_time : float
+        Ts [s].
+
+    Returns
+    -------
+    PlantSetup
+        The start converted to NED eta.
+
+    Raises
+    ------
+    ConfigError
+        When integration_step_s does not divide Ts into a whole number of steps, or a key is missing
+        or unknown.
+    """
     model_error = ModelError.from_section(section.section("model_error"))
     actuators = ActuatorParameters.from_section(section.section("actuators"))
     current = CurrentParameters.from_section(section.section("current"))
