@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from auv_msgs_py.ros.conversions import odometry_msg
-from auv_msgs_py.ros.topics import MARKERS, ODOM, PATH_FLOWN, TOPIC_TYPES
+from auv_msgs_py.ros.topics import DISTURBANCE, DISTURBANCE_ESTIMATE, MARKERS, ODOM, PATH_FLOWN, TOPIC_TYPES
 from auv_sim.graph.foxglove_layout import ROLL_TOPIC, layout_json
 
 SHIPPED = Path(__file__).resolve().parents[3] / "docs" / "foxglove-layout.json"
@@ -44,6 +44,8 @@ def test_layout_draws_map_and_plots_existing_fields():
     assert visible == {ODOM, MARKERS, PATH_FLOWN}
     titles = [p["title"] for p in by_type["Plot"]]
     assert any("surge" in t for t in titles) and any("roll" in t for t in titles) and any("tau" in t for t in titles)
+    plotted = {series["value"].partition(".")[0] for plot in by_type["Plot"] for series in plot["config"]["paths"]}
+    assert {DISTURBANCE_ESTIMATE, DISTURBANCE} <= plotted       # the observer's estimate beside the wave force
     for plot in by_type["Plot"]:
         for series in plot["config"]["paths"]:
             topic, _, path = series["value"].partition(".")

@@ -1,7 +1,9 @@
 """The Foxglove layout shipped as docs/foxglove-layout.json, built with foxglove-sdk's layout types.
 
 A 3-D panel in `map` (ENU) with the vehicle's odometry (an arrow), the mission's markers and the
-path flown; plots of surge (body-frame forward speed), roll and the applied wrench. Roll is not a
+path flown; plots of surge (body-frame forward speed), roll, the applied wrench, and the disturbance
+observer's estimate beside the wave force the plant applies (both base_link FLU; the estimate is
+published only with controller.observer.enabled, and it also holds what the model gets wrong). Roll is not a
 field of any message (the odometry carries a quaternion), so a user script in the layout turns the
 odometry's orientation into roll in degrees (REP 103: roll about the forward axis is the same angle
 in FLU as in the paper's FRD). Works for a live run (`auv-sil run --foxglove`) and for a bag alike.
@@ -15,7 +17,15 @@ import sys
 import foxglove.layouts as fl
 
 from auv_msgs_py.core.frames import MAP_FRAME
-from auv_msgs_py.ros.topics import MARKERS, ODOM, PATH_FLOWN, REFERENCE, WRENCH_APPLIED
+from auv_msgs_py.ros.topics import (
+    DISTURBANCE,
+    DISTURBANCE_ESTIMATE,
+    MARKERS,
+    ODOM,
+    PATH_FLOWN,
+    REFERENCE,
+    WRENCH_APPLIED,
+)
 
 ROLL_TOPIC = "/foxglove_script/auv_roll"
 ROLL_SCRIPT = f"""// Roll of the vehicle in degrees, from {ODOM}'s orientation (ENU map, FLU base_link).
@@ -35,6 +45,8 @@ export default function script(event: Input<"{ODOM}">): Output {{
 SURGE = f"{ODOM}.twist.twist.linear.x"
 FORCES = [f"{WRENCH_APPLIED}.wrench.force.{axis}" for axis in "xyz"]
 TORQUES = [f"{WRENCH_APPLIED}.wrench.torque.{axis}" for axis in "xyz"]
+ESTIMATED = [f"{DISTURBANCE_ESTIMATE}.wrench.force.{axis}" for axis in "xyz"]
+WAVE_FORCES = [f"{DISTURBANCE}.wrench.force.{axis}" for axis in "xyz"]
 
 
 def _plot(title, series, timestamp_method=None):
@@ -48,7 +60,7 @@ def _plot(title, series, timestamp_method=None):
 
 
 def layout():
-    """The layout: the 3-D view on the left, the four plots stacked on the right."""
+    """The layout: the 3-D view on the left, the five plots stacked on the right."""
     three_d = fl.ThreeDeePanel(title=f"3-D ({MAP_FRAME}, ENU)", config=fl.ThreeDeeConfig(
         follow_tf=MAP_FRAME, fixed_frame=MAP_FRAME, follow_mode="follow-none",
         camera_state=fl.ThreeDeeCameraState(distance=90.0, phi=55.0, theta_offset=-30.0,
@@ -68,6 +80,9 @@ def layout():
         _plot("tau: force [N]", [(path, f"tau {axis}") for path, axis in zip(FORCES, ("X", "Y", "Z"))],
               "headerStamp"),
         _plot("tau: moment [N m]", [(path, f"tau {axis}") for path, axis in zip(TORQUES, ("K", "M", "N"))],
+              "headerStamp"),
+        _plot("disturbance: force [N]", [*((path, f"d_hat {axis}") for path, axis in zip(ESTIMATED, "XYZ")),
+                                         *((path, f"wave {axis}") for path, axis in zip(WAVE_FORCES, "XYZ"))],
               "headerStamp"),
     ]
     return fl.Layout(
