@@ -1,23 +1,28 @@
 """3-D line-of-sight guidance (paper Sec. 3.1), in the NED frame of the dynamics.
 
-From the vehicle position and the active waypoint p (the paper's equation numbers):
+From the vehicle position and the active waypoint p (the paper's equation numbers)::
+
     psi_d = atan2(y_p - y, x_p - x)                                    eq. (6)
     (x_los, y_los) = (x, y) + rho_c (cos psi_d, sin psi_d)             eqs. (7a)-(7b): on the circle
     theta_0 = atan2(z_p - z, horizontal distance)                      eq. (10)
     z_los = z + tan(theta_0) rho_c                                     eq. (11)
+
 the switching test inside the sphere of acceptance rho_s, eq. (12), and the orientation of the
-current leg (previous waypoint, or the start, to p), eq. (13):
+current leg (previous waypoint, or the start, to p), eq. (13)::
+
     psi_p = atan2(dy, dx),  theta_p = -atan(dz / horizontal length),  roll 0.
+
 The reference is y_ref = [x_los y_los z_los 0 theta_p psi_p], eq. (14). A waypoint is reached
 inside the sphere of acceptance rho_s; after the last one the mission is complete
 and the reference holds the destination.
 
 Where the paper's formulas have no value the behaviour is defined here:
+
   * a waypoint straight above or below (zero horizontal distance): the LOS point is
     the waypoint's horizontal position, and z_los never passes the waypoint's depth
-    (|z_los - z| <= |z_p - z|, which also bounds tan(theta_0) rho_c near the axis);
+    (abs(z_los - z) <= abs(z_p - z), which also bounds tan(theta_0) rho_c near the axis);
   * a vertical leg: psi_p keeps the previous leg's heading (or the start heading);
-    |theta_p| is limited to max_pitch_reference, away from the ZYX singularity.
+    abs(theta_p) is limited to max_pitch_reference, away from the ZYX singularity.
 
 Current-aware laws (`guidance.law`; `los` above is the paper's and the default). The paper's law
 steers at the waypoint: its bearing is the LOS law psi_d = pi_h - atan(y_e / Delta) with the
@@ -26,7 +31,8 @@ this vehicle's sinking on a descending leg) leaves a cross- and vertical-track e
 never removes. `ilos` and `alos` use the errors of the vehicle from the leg, in the path frame of
 Fossen & Aguiar (2024), e = R_y(pi_v)^T R_z(pi_h)^T (p - p_start) = [x_e y_e z_e] with
 pi_h = psi_p and pi_v the leg's flight-path angle (theta_p before its limit), a constant
-lookahead Delta_h, Delta_v [m], and a state per plane that the laws integrate once per sample Ts:
+lookahead Delta_h, Delta_v [m], and a state per plane that the laws integrate once per sample Ts::
+
   ILOS, Borhaug, Pavlov & Pettersen (2008) with Fossen's (2021, Handbook Ch. 12) anti-windup
   form, in both planes (y_int, z_int in m):
     chi_d   = pi_h - atan((y_e + kappa y_int) / Delta_h),   y_int' = Delta_h y_e / (Delta_h^2 + (y_e + kappa y_int)^2)
@@ -35,13 +41,16 @@ lookahead Delta_h, Delta_v [m], and a state per plane that the laws integrate on
   estimates projected onto |beta_hat|, |alpha_hat| <= M [rad; gamma in rad/(m s)]:
     chi_d   = pi_h - beta_hat - atan(y_e / Delta_h),    beta_hat'  = gamma_h Delta_h y_e / sqrt(Delta_h^2 + y_e^2)
     gamma_d = pi_v + alpha_hat + atan(z_e / Delta_v),   alpha_hat' = gamma_v Delta_v z_e / sqrt(Delta_v^2 + z_e^2)
+
 Each state advances by forward Euler, x[k+1] = x[k] + Ts x'(e[k], x[k]), after the reference of
 sample k is made with x[k] (Fossen's MSS ILOSpsi/ALOS3D do the same).
 
 How they enter eq. (14): the course chi_d and the flight-path angle gamma_d (up positive) take
-the places of the bearing psi_d and of -theta_0 in eqs. (7) and (11), so the LOS point is
+the places of the bearing psi_d and of -theta_0 in eqs. (7) and (11), so the LOS point is::
+
     (x_los, y_los, z_los) = (x + rho_c cos chi_d, y + rho_c sin chi_d, z - rho_c tan gamma_d),
-|gamma_d| limited to max_pitch_reference, and the orientation reference stays the leg's,
+
+abs(gamma_d) limited to max_pitch_reference, and the orientation reference stays the leg's,
 [0 theta_p psi_p] of eq. (13), as in the paper, where psi_d, too, enters the LOS point only. The
 correction must move the LOS point: the MPC tracks the position, and a drift that its model does
 not have leaves a lag behind the LOS point that only a point placed upstream removes. This
@@ -74,6 +83,32 @@ NO_STATE = (0.0, 0.0)       # the laws' states (horizontal, vertical) at a missi
 
 @dataclass(frozen=True)
 class LosParameters:
+    """`guidance.*`: the LOS geometry, the law, and the current-aware laws' gains (module docstring).
+
+    Attributes
+    ----------
+    circle_of_acceptance : float
+        rho_c, the radius of the circle about the vehicle on which the LOS point lies, eqs. (7a)-(7b) [m].
+    sphere_of_acceptance : float
+        rho_s, the radius within which a waypoint is reached, eq. (12) [m].
+    max_pitch_reference : float
+        Bound on abs(theta_p) and, for ilos and alos, on abs(gamma_d) [rad] (read in degrees).
+    law : str
+        One of LAWS: "los" (the paper's, the default), "ilos" or "alos".
+    lookahead_horizontal, lookahead_vertical : float
+        Delta_h and Delta_v of ilos and alos [m].
+    kappa : float
+        ILOS integral gain [-]. The update y_int' = Delta_h y_e / (Delta_h^2 + (y_e + kappa y_int)^2)
+        (Fossen's form) has a dimensionless rate, so y_int [m] and kappa [-] hold with an implied
+        factor of 1 m/s on it.
+    gamma_horizontal, gamma_vertical : float
+        ALOS adaptation gains gamma_h and gamma_v [rad/(m s)].
+    max_estimate : float
+        ALOS projection bound M on abs(beta_hat) and abs(alpha_hat) [rad] (read in degrees).
+    sample_time : float
+        Ts, the period of update(): the laws' states advance once per update [s].
+    """
+
     circle_of_acceptance: float = 0.5      # rho_c, m
     sphere_of_acceptance: float = 3.0      # rho_s, m
     max_pitch_reference: float = np.radians(60.0)
@@ -88,6 +123,19 @@ class LosParameters:
 
     @classmethod
     def from_section(cls, section: Section, sample_time):
+        """Read `guidance.*` (lengths in m, angles in deg: converted to rad).
+
+        Parameters
+        ----------
+        section : Section
+            The `guidance` section of a parameter file.
+        sample_time : float
+            Ts of the control loop [s].
+
+        Returns
+        -------
+        LosParameters
+        """
         ilos, alos = section.section("ilos"), section.section("alos")
         params = cls(
             circle_of_acceptance=section.number("circle_of_acceptance_m"),
@@ -110,7 +158,27 @@ class LosParameters:
 
 
 def parse_length(text, vehicle_length, field):
-    """'0.75', 'L/4' or '0.25L' to metres; ConfigError naming `field` otherwise."""
+    """'0.75', 'L/4' or '0.25L' to metres; ConfigError naming `field` otherwise.
+
+    Parameters
+    ----------
+    text : str or float
+        Metres, 'L/k' (L divided by k) or 'kL' (k times L; 'L' alone is L); spaces ignored.
+    vehicle_length : float
+        L [m].
+    field : str
+        The parameter's name, for the error message.
+
+    Returns
+    -------
+    float
+        The length [m].
+
+    Raises
+    ------
+    ConfigError
+        When `text` is none of these forms (or divides by zero).
+    """
     raw = str(text).strip().replace(" ", "")
     try:
         if raw.upper().startswith("L/"):
@@ -132,7 +200,7 @@ def leg_orientation(start, end, previous_yaw, max_pitch):
     previous_yaw : float
         Heading kept when the leg is vertical (no horizontal direction) [rad].
     max_pitch : float
-        Bound on |theta_p|, away from the ZYX singularity [rad].
+        Bound on abs(theta_p), away from the ZYX singularity [rad].
 
     Returns
     -------
@@ -147,14 +215,40 @@ def leg_orientation(start, end, previous_yaw, max_pitch):
 
 
 class LosGuidance:
-    """Waypoint manager and LOS law; call update(eta) once per control sample."""
+    """Waypoint manager and LOS law; call update(eta) once per control sample.
+
+    Parameters
+    ----------
+    params : LosParameters
+        The law and its parameters.
+    waypoints_ned : array_like, shape (n, 3)
+        The mission's waypoints in NED [m], the last the destination (reshaped to (n, 3)).
+
+    Attributes
+    ----------
+    waypoints : ndarray, shape (n, 3)
+        The waypoints, NED [m].
+    active : int
+        Index of the waypoint being flown to; n once the mission is complete.
+    reached : list of int
+        Indices of the waypoints reached, in the order they were reached.
+    state : tuple of 2 float
+        The law's states (horizontal, vertical) the next update uses: ilos (y_int, z_int) [m],
+        alos (beta_hat, alpha_hat) [rad]; (0, 0) under los.
+    """
 
     def __init__(self, params: LosParameters, waypoints_ned):
         self.params = params
         self.set_mission(waypoints_ned)
 
     def set_mission(self, waypoints_ned):
-        """Replace the mission; the next update's position becomes the start of leg 0."""
+        """Replace the mission; the next update's position becomes the start of leg 0.
+
+        Parameters
+        ----------
+        waypoints_ned : array_like, shape (n, 3)
+            The new waypoints, NED [m] (reshaped to (n, 3)); the law's states restart at 0.
+        """
         self.waypoints = np.array(waypoints_ned, dtype=float).reshape(-1, 3)
         self.active = 0
         self.reached = []            # indices, in the order they were reached
@@ -166,7 +260,22 @@ class LosGuidance:
         """Continue the mission as a guidance that started at `first_pose_ned` (eta of its first
         update), has reached the first `reached_count` waypoints and holds the law's `state`: the
         same legs, the same active waypoint, the same next reference (core.progress); all of
-        them reached: the mission complete, holding the destination."""
+        them reached: the mission complete, holding the destination.
+
+        Parameters
+        ----------
+        first_pose_ned : array_like, shape (6,)
+            eta of the first update, NED [m] and ZYX [rad]; its position and yaw psi plan the legs.
+        reached_count : int
+            How many waypoints, from the first, were reached.
+        state : array_like, shape (2,)
+            The law's (horizontal, vertical) states: ilos [m], alos [rad]; NO_STATE by default.
+
+        Raises
+        ------
+        ValueError
+            When `reached_count` is negative or more than the mission's waypoints.
+        """
         if not 0 <= reached_count <= len(self.waypoints):
             raise ValueError(f"{reached_count} waypoints reached of {len(self.waypoints)}")
         self._plan_legs(np.array(first_pose_ned[:3], dtype=float), float(first_pose_ned[5]))
@@ -179,7 +288,14 @@ class LosGuidance:
         return self.active >= len(self.waypoints)
 
     def active_leg(self):
-        """(start, end) of the leg being flown (the last leg once complete), NED."""
+        """(start, end) of the leg being flown (the last leg once complete), NED.
+
+        Returns
+        -------
+        start, end : ndarray, shape (3,)
+            The leg's ends, NED [m]; before the first update, which plans the legs, start is the
+            waypoint itself.
+        """
         index = min(self.active, len(self.waypoints) - 1)
         start = self._legs[index][0] if self._legs else self.waypoints[index]
         return start, self.waypoints[index]

@@ -1,6 +1,6 @@
 """Waypoint missions: loading and validation.
 
-A mission file is YAML:
+A mission file is YAML::
 
     frame_id: map              # the only frame accepted: waypoints are ENU map coordinates
     waypoints:
@@ -29,28 +29,80 @@ class MissionError(ConfigError):
 
 @dataclass(frozen=True)
 class Waypoint:
+    """One waypoint of a mission.
+
+    Attributes
+    ----------
+    name : str
+        The name the mission file gives it, or "waypoint i".
+    position_enu : tuple of 3 float
+        (x, y, z) in map, ENU [m].
+    """
+
     name: str
     position_enu: tuple   # (x, y, z) in map, metres
 
     @property
     def position_ned(self):
+        """The position in the dynamics' NED frame, an ndarray of shape (3,) [m]."""
         return enu_to_ned(self.position_enu)
 
 
 @dataclass(frozen=True)
 class Mission:
+    """A validated mission (mission_from_points): at least one waypoint, no two consecutive alike.
+
+    Attributes
+    ----------
+    waypoints : tuple of Waypoint
+        In flying order; the last is the destination.
+    """
+
     waypoints: tuple
 
     def positions_ned(self):
-        """(n, 3) array of the waypoints in the dynamics' NED frame."""
+        """(n, 3) array of the waypoints in the dynamics' NED frame.
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            One waypoint per row, NED [m].
+        """
         return np.array([wp.position_ned for wp in self.waypoints])
 
     def positions_enu(self):
+        """(n, 3) array of the waypoints in map, ENU.
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            One waypoint per row, map ENU [m], as the mission file gives them.
+        """
         return np.array([wp.position_enu for wp in self.waypoints])
 
 
 def mission_from_points(points, source="mission", names=None):
-    """A validated Mission from ENU points; `source` prefixes every error message."""
+    """A validated Mission from ENU points; `source` prefixes every error message.
+
+    Parameters
+    ----------
+    points : sequence of sequence of 3 numbers, shape (n, 3)
+        The waypoints in map, ENU [m]; each coordinate a finite int or float (not a bool).
+    source : str
+        What the points came from (a file name), for the error messages.
+    names : sequence of str, optional
+        One name per point; None: "waypoint 0", "waypoint 1", ...
+
+    Returns
+    -------
+    Mission
+
+    Raises
+    ------
+    MissionError
+        For no point at all, a point without exactly three coordinates, a coordinate that is not a
+        finite number, or a point equal to the one before it (a leg of zero length).
+    """
     if len(points) < 1:
         raise MissionError(f"{source}: waypoints: need at least one waypoint, got none")
     waypoints = []
@@ -79,7 +131,24 @@ def mission_file_path(name):
 
 
 def load_mission(path):
-    """Read and validate a mission file."""
+    """Read and validate a mission file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A YAML file with `frame_id: map` (optional, the only frame accepted) and `waypoints`, a list
+        of {name, x, y, z} in map, ENU [m] (name optional).
+
+    Returns
+    -------
+    Mission
+
+    Raises
+    ------
+    MissionError
+        For a file that cannot be read or parsed, an unknown key, another frame_id, or a waypoint
+        mission_from_points refuses; the message names the file and the entry.
+    """
     path = Path(path)
     data = read_yaml(path, error=MissionError)
     if not isinstance(data, dict):

@@ -27,7 +27,21 @@ MAX_RESTARTS = 1000
 
 @dataclass(frozen=True)
 class MissionLimits:
-    """The box and the limits a random mission keeps to (ENU map, metres and degrees)."""
+    """The box and the limits a random mission keeps to (ENU map, metres and degrees).
+
+    Attributes
+    ----------
+    waypoints : int
+        How many waypoints a mission has.
+    box_min, box_max : tuple of 3 float
+        Lower and upper corners of the box the waypoints are drawn in, map ENU [m].
+    min_leg : float
+        Shortest leg [m].
+    max_turn : float
+        Largest 3-D angle between consecutive legs [deg].
+    max_climb : float
+        Largest flight-path angle of a leg, abs(atan(dz / horizontal)) [deg].
+    """
 
     waypoints: int = 4
     box_min: tuple = (0.0, 0.0, -20.0)
@@ -38,6 +52,22 @@ class MissionLimits:
 
     @classmethod
     def from_section(cls, section: Section):
+        """Read `guidance.random_mission.*` (box_min_m, box_max_m, min_leg_m [m]; max_turn_deg, max_climb_deg).
+
+        Parameters
+        ----------
+        section : Section
+            The `guidance.random_mission` section of a parameter file.
+
+        Returns
+        -------
+        MissionLimits
+
+        Raises
+        ------
+        MissionError
+            When box_min_m is not below box_max_m on every axis.
+        """
         limits = cls(waypoints=section.integer("waypoints"), box_min=tuple(section.vector("box_min_m")),
                      box_max=tuple(section.vector("box_max_m")), min_leg=section.number("min_leg_m"),
                      max_turn=section.number("max_turn_deg"), max_climb=section.number("max_climb_deg"))
@@ -58,6 +88,13 @@ def leg_is_acceptable(start, end, previous_direction, limits: MissionLimits):
     previous_direction : ndarray, shape (3,) or None
         Unit direction of the previous leg (None for the first leg: no turn limit).
     limits : MissionLimits
+        The minimum length [m] and the climb and turn limits [deg].
+
+    Returns
+    -------
+    bool
+        True if the leg is at least `limits.min_leg` long, climbs at most `limits.max_climb` and
+        turns at most `limits.max_turn` from `previous_direction`.
     """
     leg = end - start
     length = float(np.linalg.norm(leg))
@@ -77,6 +114,26 @@ def random_mission(seed, limits: MissionLimits, start_enu=(0.0, 0.0, 0.0)):
 
     Raises MissionError, naming the limits, when no mission meeting them is found (a box too
     small for the minimum leg, say).
+
+    Parameters
+    ----------
+    seed : int
+        The seed of numpy's default generator (PCG64): the same mission on every machine.
+    limits : MissionLimits
+        The box and the limits every leg keeps to.
+    start_enu : array_like, shape (3,)
+        Where the first leg starts, map ENU [m] (the vehicle's start).
+
+    Returns
+    -------
+    Mission
+        `limits.waypoints` waypoints W1.., map ENU [m].
+
+    Raises
+    ------
+    MissionError
+        When MAX_RESTARTS attempts, each drawing up to DRAWS_PER_WAYPOINT candidates per waypoint,
+        all reach a dead end.
     """
     rng = np.random.default_rng(seed)
     low, high = np.asarray(limits.box_min, dtype=float), np.asarray(limits.box_max, dtype=float)
@@ -112,6 +169,26 @@ def read_mission(section: Section, start_enu):
 
     `guidance.mission_seed` 0 flies `guidance.mission_file`; n > 0 the mission drawn with seed n
     within `guidance.random_mission`, starting at `start_enu` (the vehicle's start, ENU map [m]).
+
+    Parameters
+    ----------
+    section : Section
+        The `guidance` section of a parameter file (mission_file, mission_seed, random_mission).
+    start_enu : array_like, shape (3,)
+        The vehicle's start, map ENU [m].
+
+    Returns
+    -------
+    mission : Mission
+        Its waypoints in map, ENU [m].
+    path : Path or None
+        The mission file flown, None for a random mission.
+
+    Raises
+    ------
+    MissionError
+        For a mission file load_mission refuses, limits MissionLimits.from_section refuses (read and
+        checked even when the file is flown), or limits no random mission meets.
     """
     path = mission_file_path(section.text("mission_file"))
     seed = section.integer("mission_seed")

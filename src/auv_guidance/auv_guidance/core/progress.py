@@ -3,7 +3,7 @@
 A guidance node that dies mid-mission loses where it was: started again from its parameters
 alone (the launcher's respawn), it would fly the mission from the first waypoint. So the node
 keeps its progress in the small YAML file `guidance.progress_file` names, and a node started
-with that file present carries on from it:
+with that file present carries on from it::
 
     waypoints:                                    # the mission being flown, ENU map [m]
       - {name: A, x: 20.0, y: 40.0, z: -16.0}     # (the configured one, or its replacement)
@@ -56,6 +56,19 @@ COMPACT_EVERY = 100         # rows appended before the file is rewritten whole (
 
 @dataclass(frozen=True)
 class LawState:
+    """One law_states row: the current-aware law's states around one sample (module docstring).
+
+    Attributes
+    ----------
+    stamp_ns : int
+        The sample t_k, sim time [ns].
+    used : tuple of 2 float
+        The (horizontal, vertical) states t_k's reference was made with: ilos (y_int, z_int) [m],
+        alos (beta_hat, alpha_hat) [rad].
+    next : tuple of 2 float
+        The states the sample after t_k uses, in the same units.
+    """
+
     stamp_ns: int               # the sample t_k [ns]
     used: tuple                 # the law's (horizontal, vertical) states its reference was made with
     next: tuple                 # the states the sample after t_k uses (ilos [m], alos [rad])
@@ -63,6 +76,25 @@ class LawState:
 
 @dataclass(frozen=True)
 class MissionProgressFile:
+    """What `guidance.progress_file` holds (module docstring).
+
+    Attributes
+    ----------
+    mission : Mission
+        The mission being flown, map ENU [m].
+    first_pose_ned : tuple of 6 float or None
+        (x, y, z, phi, theta, psi) of the mission's first odometry, NED [m] and ZYX [rad]; None
+        before it (a replacement mission just taken).
+    reached_at_ns : tuple of int
+        Sim time at which each of the first k waypoints was reached [ns], non-decreasing.
+    replaced_at_ns : int or None
+        Sim time the last replacement mission was taken [ns]; None: none.
+    law : str
+        guidance.law, one of LAWS.
+    law_state : LawState or None
+        The newest sample's ilos or alos states; None: none yet, or los.
+    """
+
     mission: Mission                # the mission being flown
     first_pose_ned: tuple | None    # (x, y, z, phi, theta, psi) of the mission's first odometry, NED [m, rad];
                                     # None before it (a replacement mission just taken)
@@ -77,7 +109,25 @@ def _finite(values):
 
 
 def read_progress(path):
-    """The progress in `path`; ConfigError naming the file and the field on anything else."""
+    """The progress in `path`; ConfigError naming the file and the field on anything else.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file write_progress wrote (and append_law_state appended to); a partial last row, after
+        the last line break, is dropped.
+
+    Returns
+    -------
+    MissionProgressFile
+        Its law_state the file's last law_states row.
+
+    Raises
+    ------
+    ConfigError
+        When the file cannot be read or parsed, or a field is missing, unknown or invalid (MissionError,
+        a ConfigError, for a waypoint mission_from_points refuses).
+    """
     try:
         text = Path(path).read_text()
     except OSError as exc:
@@ -137,7 +187,16 @@ def _row(state: LawState):
 
 def write_progress(path, progress: MissionProgressFile):
     """Write `progress` for read_progress, whole or not at all: a node killed while it writes
-    leaves the file it had (the new one is renamed over it). Floats exactly: YAML keeps their repr."""
+    leaves the file it had (the new one is renamed over it). Floats exactly: YAML keeps their repr.
+
+    Parameters
+    ----------
+    path : str or Path
+        The progress file; `<name>.partial` beside it is written first, then renamed over it.
+    progress : MissionProgressFile
+        Waypoints in map ENU [m], first pose NED [m, rad], sim times [ns]; its law_state, if any, is
+        the one law_states row.
+    """
     path = Path(path)
     text = yaml.safe_dump({
         "waypoints": [{"name": wp.name, **dict(zip("xyz", map(float, wp.position_enu)))}
@@ -154,7 +213,15 @@ def write_progress(path, progress: MissionProgressFile):
 
 
 def append_law_state(path, state: LawState):
-    """Add the row of `state` to a file write_progress wrote with a row: one write(2) of one line."""
+    """Add the row of `state` to a file write_progress wrote with a row: one write(2) of one line.
+
+    Parameters
+    ----------
+    path : str or Path
+        The progress file.
+    state : LawState
+        The row: sim time [ns], then the used and next states (ilos [m], alos [rad]).
+    """
     descriptor = os.open(path, os.O_WRONLY | os.O_APPEND)
     try:
         os.write(descriptor, _row(state).encode())

@@ -9,6 +9,7 @@ iterations, solve_time, fallback, restarted and worst_case_cost.
 Both cancel the model's chi(eta, nu) = C(nu) nu + D(nu) nu + g(eta) in their feedforward.
 Two switches change what is cancelled, each off by default (the controller is then the plain
 one, the same object and the same numbers):
+
   * `controller.observer.enabled`: chi - d_hat, d_hat the lumped force a disturbance observer
     estimates (auv_mpc.core.observer): what the plant does beyond the model is cancelled too;
   * `controller.oracle`: the controller is given the true plant, its vehicle model with the
@@ -34,6 +35,20 @@ from auv_msgs_py.core.vehicle import Vehicle
 
 @dataclass(frozen=True)
 class ControllerChoice:
+    """`controller.*`: which controller, and what its feedforward cancels (module docstring).
+
+    Attributes
+    ----------
+    kind : str
+        "mpc" or "pid".
+    pid : PidParameters
+        The PID's gains (read and checked even when unused).
+    observer : ObserverParameters
+        The disturbance observer's switch, bandwidths [rad/s] and delay [samples].
+    oracle : bool
+        Given the true plant (model error, current): plain loop only.
+    """
+
     kind: str                   # "mpc" or "pid"
     pid: PidParameters
     observer: ObserverParameters = field(default_factory=ObserverParameters)
@@ -42,7 +57,28 @@ class ControllerChoice:
     @classmethod
     def from_section(cls, section: Section, sample_time, input_bound, odometry_delay=None):
         """Read `controller.*` (the PID's gains and the observer's are read and checked even when
-        unused); `odometry_delay`: sensors.odometry.delay_samples, where the caller knows it."""
+        unused); `odometry_delay`: sensors.odometry.delay_samples, where the caller knows it.
+
+        Parameters
+        ----------
+        section : Section
+            The `controller` section of a parameter file.
+        sample_time : float
+            Ts of the control loop [s].
+        input_bound : array_like, shape (6,)
+            The vehicle's input bound, FRD [N, N m].
+        odometry_delay : int, optional
+            sensors.odometry.delay_samples [samples].
+
+        Returns
+        -------
+        ControllerChoice
+
+        Raises
+        ------
+        ConfigError
+            For a missing or unknown key, or observer delay_samples -1 without `odometry_delay`.
+        """
         choice = cls(kind=section.text("type"),
                      pid=PidParameters.from_section(section.section("pid"), sample_time, input_bound),
                      observer=ObserverParameters.from_section(section.section("observer"), odometry_delay),
@@ -51,7 +87,21 @@ class ControllerChoice:
         return choice
 
     def build(self, vehicle: Vehicle, mpc: MpcParameters):
-        """The controller object, for one vehicle model (the nominal one, or the oracle's true one)."""
+        """The controller object, for one vehicle model (the nominal one, or the oracle's true one).
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            The controller's model.
+        mpc : MpcParameters
+            The MPC's parameters; their sample_time is also the observer's Ts.
+
+        Returns
+        -------
+        MinimaxMpc or PidAutopilot or CorrectedFeedforward
+            The plain controller when neither the observer nor the oracle is on; otherwise a
+            CorrectedFeedforward around it.
+        """
         inner = MinimaxMpc(vehicle, mpc) if self.kind == "mpc" else PidAutopilot(vehicle, self.pid)
         if not (self.observer.enabled or self.oracle):
             return inner
@@ -67,6 +117,13 @@ class CorrectedFeedforward:
     solve(eta, nu, y_ref, current_ned=None): as the plain controller's, `current_ned` the
     current's velocity in NED [m/s] (3,). `estimate` is the observer's newest d_hat (FRD [N, N m]),
     zeros without an observer.
+
+    Parameters
+    ----------
+    inner : MinimaxMpc or PidAutopilot
+        The controller whose feedforward is replaced.
+    observer : DisturbanceObserver, optional
+        None: no estimate is subtracted.
     """
 
     def __init__(self, inner, observer=None):
@@ -77,9 +134,30 @@ class CorrectedFeedforward:
 
     @property
     def estimate(self):
+        """The observer's newest d_hat, FRD [N, N m], an ndarray of shape (6,); zeros without one."""
         return np.zeros(6) if self.observer is None else self.observer.estimate
 
     def solve(self, eta, nu, y_ref, current_ned=None):
+        """One step of the inner controller with the corrected feedforward chi(eta, nu_r) - d_hat.
+
+        Parameters
+        ----------
+        eta : array_like, shape (6,)
+            Measured pose, NED position [m] and ZYX angles [rad].
+        nu : array_like, shape (6,)
+            Measured body velocity, FRD [m/s, rad/s]; the observer differences this one.
+        y_ref : array_like, shape (6,)
+            The reference, NED [m] and ZYX angles [rad].
+        current_ned : array_like, shape (3,), optional
+            The current's velocity v_c, NED [m/s]: chi is taken at nu_r = nu - [R(Theta)^T v_c; 0].
+            None: at nu.
+
+        Returns
+        -------
+        MpcResult or PidResult
+            The inner controller's result; its tau, FRD [N, N m], is what the observer records as
+            applied.
+        """
         eta, nu = np.asarray(eta, dtype=float), np.asarray(nu, dtype=float)
         relative = nu
         if current_ned is not None:

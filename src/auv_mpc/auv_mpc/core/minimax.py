@@ -1,15 +1,21 @@
 """Velocity-form LPV minimax MPC (paper Sec. 3.2) as one QP, set up once, on OSQP or DAQP.
 
-Prediction, with J_k = J(eta(k)) frozen over the horizon and dnu_i = 0 for i >= Nu:
+Prediction, with J_k = J(eta(k)) frozen over the horizon and dnu_i = 0 for i >= Nu::
+
     eta(k+j) = eta(k) + j Ts J_k nu(k) + Ts J_k sum_{i < min(j, Nu)} (j - i) dnu_i,
+
 so the stacked output error is affine in U = [dnu_0 .. dnu_{Nu-1}]: e(U) = c + G U.
-The disturbance is a lumped additive term on the outputs, |D| <= d_bar elementwise.
-With Q diagonal the inner maximum is closed-form,
+The disturbance is a lumped additive term on the outputs, ``|D| <= d_bar`` elementwise.
+With Q diagonal the inner maximum is closed-form::
+
     max_{|D| <= d_bar} sum q_i (e_i + D_i)^2 = sum q_i (|e_i| + d_bar_i)^2,
-and the minimax problem is the convex QP in x = [U; t]
+
+and the minimax problem is the convex QP in x = [U; t]::
+
     min  U'RU + sum q_i (t_i^2 + 2 d_bar_i t_i)      (+ the constant sum q_i d_bar_i^2)
     s.t. -t <= c + G U <= t,
          tau_min - chi <= (M/Ts) dnu_i <= tau_max - chi,    i = 0 .. Nu-1,
+
 with chi = C(nu) nu + D(nu) nu + g(eta), and applied input tau = (M/Ts) dnu_0 + chi.
 P is constant and the sparsity of A is fixed: the QP's data are assembled here once per
 sample (A's values through J_k, the bounds through c and chi) and handed to the backend
@@ -19,11 +25,15 @@ d_bar = 0 is the nominal MPC.
 
 `mpc.disturbance: joint_min` reproduces the authors' simulation, not the paper's minimax:
 their `MM_MPC_Conf.m` hands the single objective over z = [U; D] to `fminimax` with
-|D| <= d_bar among the linear constraints, i.e. it minimises over the disturbance too.
-With Q diagonal that inner minimum is closed-form as well,
+``|D| <= d_bar`` among the linear constraints, i.e. it minimises over the disturbance too.
+With Q diagonal that inner minimum is closed-form as well::
+
     min_{|D| <= d_bar} sum q_i (e_i + D_i)^2 = sum q_i max(|e_i| - d_bar_i, 0)^2,
-so the same structure gives it, with t_i = max(|e_i| - d_bar_i, 0):
+
+so the same structure gives it, with ``t_i = max(|e_i| - d_bar_i, 0)``::
+
     min  U'RU + sum q_i t_i^2      s.t. -t - d_bar <= c + G U <= t + d_bar,  the input rows
+
 (a dead zone of half-width d_bar on every predicted error, where the minimax adds d_bar).
 """
 
@@ -45,6 +55,52 @@ DISTURBANCES = ("worst_case", "joint_min")
 
 @dataclass(frozen=True)
 class MpcParameters:
+    """`mpc.*`: horizons, weights, the disturbance bound and the QP backend's settings.
+
+    Q, R, d_bar and the input bound are normalised and checked on construction.
+
+    Attributes
+    ----------
+    sample_time : float
+        Ts [s].
+    horizon : int
+        N, the prediction horizon [samples].
+    control_horizon : int
+        Nu, 1 <= Nu <= N [samples]: dnu_i = 0 for i >= Nu.
+    q : ndarray, shape (6,)
+        The diagonal of Q, weights >= 0 on the output errors of x y z phi theta psi (errors in m and
+        rad); a diagonal (6, 6) matrix is accepted and stored as its diagonal.
+    r : ndarray, shape (6, 6)
+        R, symmetric positive definite, the weight of each dnu_i (in m/s and rad/s); 6 weights are
+        accepted and stored as diag(r).
+    d_bar : ndarray, shape (6,)
+        The disturbance bound, ``|D_i| <= d_bar_i``, on the outputs [m, rad]; a scalar is broadcast.
+    input_bound : ndarray, shape (6,)
+        ``|tau_i| <= input_bound_i``, FRD [N, N m] (the paper's eq. (3)); a scalar is broadcast.
+    solver : str
+        The QP backend, "osqp" (ADMM; the default) or "daqp" (dual active set, exact).
+    eps_abs, eps_rel : float
+        OSQP's absolute and relative tolerances.
+    max_iter : int
+        OSQP's iteration limit.
+    polishing : bool
+        OSQP's polish step.
+    daqp_primal_tolerance, daqp_dual_tolerance : float
+        DAQP's feasibility tolerances, in (0, 1].
+    disturbance : str
+        "worst_case" (the paper's minimax, the default) or "joint_min" (the authors' code, a
+        minimum over D; module docstring).
+
+    Raises
+    ------
+    ConfigError
+        For an unknown solver or disturbance, a DAQP tolerance outside (0, 1], Nu outside 1..N, a Q
+        that is not diagonal, not 6 weights, or has a weight < 0 or not finite, an R that is not
+        symmetric positive definite, or a d_bar or input bound < 0 or not finite.
+    ValueError
+        For a d_bar or input bound that does not broadcast to (6,) (numpy's error, not a ConfigError).
+    """
+
     sample_time: float
     horizon: int
     control_horizon: int
@@ -53,7 +109,7 @@ class MpcParameters:
     d_bar: np.ndarray       # disturbance bound (6,)
     input_bound: np.ndarray # |tau_i| <= input_bound_i (6,)
     solver: str = "osqp"    # the QP backend: "osqp" (ADMM) or "daqp" (dual active set, exact)
-    eps_abs: float = 5e-4   # OSQP: closed loop within 1 % of a 1e-7 solve on every metric (README)
+    eps_abs: float = 5e-4   # OSQP: closed loop within 1 % of a 1e-7 solve on every metric (docs/benchmarks.md)
     eps_rel: float = 5e-4
     max_iter: int = 4000
     polishing: bool = True  # OSQP: an exact active-set solution where its polish succeeds
@@ -100,6 +156,24 @@ class MpcParameters:
         """Read `mpc.*`; Q as 6 weights (its diagonal) or 36 numbers (row-major 6x6).
 
         `mpc.solver` names the QP backend; `mpc.daqp.*` holds DAQP's tolerances.
+
+        Parameters
+        ----------
+        section : Section
+            The `mpc` section of a parameter file.
+        sample_time : float
+            Ts of the control loop [s].
+        input_bound : array_like, shape (6,)
+            The vehicle's input bound, FRD [N, N m].
+
+        Returns
+        -------
+        MpcParameters
+
+        Raises
+        ------
+        ConfigError
+            For a value MpcParameters refuses, or a missing or unknown key.
         """
         q = np.array(section.vector("q"))
         daqp = section.section("daqp", default={})
@@ -127,6 +201,28 @@ class MpcParameters:
 
 @dataclass(frozen=True)
 class MpcResult:
+    """One MPC step's output (MinimaxMpc.solve).
+
+    Attributes
+    ----------
+    tau : ndarray, shape (6,)
+        Generalised force to apply, FRD [N, N m], within the input bound.
+    dnu : ndarray, shape (Nu, 6)
+        The planned velocity increments dnu_0 .. dnu_{Nu-1}, FRD [m/s, rad/s]; zeros on fallback.
+    status : str
+        The solver's status, or the reason for the fallback.
+    iterations : int
+        Solver iterations, the cold retry's included.
+    solve_time : float
+        Wall time of the whole step: data update and solve [s].
+    worst_case_cost : float
+        Max over the disturbance box of V at the plan, eq. (26) (dimensionless; nan on fallback).
+    fallback : bool
+        True when tau is the bounded fallback (hold the measured velocity), not the QP's.
+    restarted : bool
+        True when the warm-started solve failed and a cold one was used.
+    """
+
     tau: np.ndarray         # generalised force to apply, FRD, within the bound
     dnu: np.ndarray         # planned velocity increments (Nu, 6)
     status: str             # the solver's status, or the reason for the fallback
@@ -143,6 +239,20 @@ class MinimaxMpc:
     The QP's constant part (`structure`: P, q, A's pattern) is built here once; each sample
     `qp_data` assembles A's values and the bounds, and the backend named by `params.solver`
     (`qp_backends`: OSQP or DAQP) solves it, warm-started from the previous sample.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model: M for the input rows, chi(eta, nu) for the feedforward.
+    params : MpcParameters
+        Horizons, weights, bounds and the backend.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+    params : MpcParameters
+    structure : QpStructure
+        The QP's constant part, in x = [U; t] of 6 Nu + 6 N variables and 12 N + 6 Nu rows.
     """
 
     def __init__(self, vehicle: Vehicle, params: MpcParameters):
@@ -205,16 +315,23 @@ class MinimaxMpc:
 
         Parameters
         ----------
-        eta : ndarray (6,), NED position [m] and ZYX Euler angles [rad].
-        nu : ndarray (6,), FRD body velocity [m/s, rad/s].
-        y_ref : ndarray (6,), the reference output (NED, rad).
-        chi : ndarray (6,), C(nu) nu + D(nu) nu + g(eta) [N, N m].
+        eta : ndarray, shape (6,)
+            NED position [m] and ZYX Euler angles [rad].
+        nu : ndarray, shape (6,)
+            FRD body velocity [m/s, rad/s].
+        y_ref : ndarray, shape (6,)
+            The reference output, NED [m] and ZYX angles [rad].
+        chi : ndarray, shape (6,)
+            C(nu) nu + D(nu) nu + g(eta), or the feedforward in its place, FRD [N, N m].
 
         Returns
         -------
-        a_values : ndarray (nnz,); lower, upper : ndarray (2 6N + 6Nu,): rows -t <= e <= t
-        as e - t <= 0 and e + t >= 0 with e = c + G U, then the input rows (with
-        `mpc.disturbance: joint_min`, e - t <= d_bar and e + t >= -d_bar).
+        a_values : ndarray, shape (nnz,)
+            A's values in the order of `structure.rows` and `structure.cols`.
+        lower, upper : ndarray, shape (12 N + 6 Nu,)
+            Rows -t <= e <= t as e - t <= 0 and e + t >= 0 with e = c + G U [m, rad], then the input
+            rows, -input_bound - chi <= (M/Ts) dnu_i <= input_bound - chi [N, N m] (with
+            `mpc.disturbance: joint_min`, e - t <= d_bar and e + t >= -d_bar); +-inf on open sides.
         """
         params = self.params
         jt = params.sample_time * kinematics_matrix(eta)
@@ -241,8 +358,10 @@ class MinimaxMpc:
         Returns
         -------
         c : ndarray, shape (6 N,)
-            The error with U = 0 [m, rad]; G : ndarray, shape (6 N, 6 Nu), with J(eta) frozen
-            over the horizon (eq. (15)) [m s/m, ...].
+            The error with U = 0 [m, rad], stacked by step j = 1..N (x y z phi theta psi each).
+        G : ndarray, shape (6 N, 6 Nu)
+            With J(eta) frozen over the horizon (eq. (15)) [m s/m, ...]: block (j, i) is (j - i) Ts
+            J(eta) for i < min(j, Nu), zero otherwise, so that G U is in [m, rad] for U in [m/s, rad/s].
         """
         n, nu_h = self.params.horizon, self.params.control_horizon
         jt = self.params.sample_time * kinematics_matrix(eta)
@@ -261,8 +380,23 @@ class MinimaxMpc:
         return (offset[None, :] + steps * (jt @ np.asarray(nu, dtype=float))[None, :]).ravel()
 
     def worst_case_cost(self, u, c, g):
-        """The worst case of the paper's eq. (26) at a plan U: max over |D| <= d_bar of V(U, D),
-        closed-form for diagonal Q: sum q_i (|e_i| + d_bar_i)^2 + U'RU (dimensionless cost)."""
+        """The worst case of the paper's eq. (26) at a plan U: max over ``|D| <= d_bar`` of V(U, D),
+        closed-form for diagonal Q: ``sum q_i (|e_i| + d_bar_i)^2 + U'RU`` (dimensionless cost).
+
+        Parameters
+        ----------
+        u : array_like, shape (6 Nu,)
+            The plan U = [dnu_0 .. dnu_{Nu-1}], FRD [m/s, rad/s].
+        c : ndarray, shape (6 N,)
+            The free-response error of `prediction` [m, rad].
+        g : ndarray, shape (6 N, 6 Nu)
+            G of `prediction`.
+
+        Returns
+        -------
+        float
+            The worst-case cost, sum_i dnu_i' R dnu_i included (dimensionless).
+        """
         e = np.abs(c + g @ u).reshape(-1, 6)
         r_blocks = np.asarray(u).reshape(-1, 6)
         return float(np.sum(self.params.q * (e + self.params.d_bar) ** 2)
@@ -271,11 +405,25 @@ class MinimaxMpc:
     def solve(self, eta, nu, y_ref, feedforward=None):
         """One MPC step: the QP of eq. (26), then tau = (M/Ts) dnu_0 + chi (eqs. (27)-(28)).
 
-        eta, nu, y_ref : (6,) each, NED/FRD as in `prediction`. `feedforward` (6,) [N, N m]
-        replaces chi(eta, nu) in the input bounds and in tau (controller.CorrectedFeedforward:
-        less a disturbance estimate, or at the velocity relative to a current); None: chi.
-        Returns an MpcResult whose tau (FRD [N, N m]) is within the input bound of eq. (3),
-        never raising mid-run.
+        Parameters
+        ----------
+        eta : array_like, shape (6,)
+            Measured pose, NED position [m] and ZYX angles [rad].
+        nu : array_like, shape (6,)
+            Measured body velocity, FRD [m/s, rad/s].
+        y_ref : array_like, shape (6,)
+            The reference of eq. (14), NED [m] and ZYX angles [rad].
+        feedforward : array_like, shape (6,), optional
+            FRD [N, N m]; replaces chi(eta, nu) in the input bounds and in tau
+            (controller.CorrectedFeedforward: less a disturbance estimate, or at the velocity relative
+            to a current); None: chi.
+
+        Returns
+        -------
+        MpcResult
+            Its tau (FRD [N, N m]) is within the input bound of eq. (3), never raising mid-run: a
+            non-finite eta, nu or y_ref, or a solve that fails warm and cold, gives the fallback that
+            holds the measured velocity (dnu = 0, tau = chi clipped to the bound, NaN as 0).
         """
         started = time.perf_counter()
         eta, nu = np.asarray(eta, dtype=float), np.asarray(nu, dtype=float)

@@ -1,6 +1,6 @@
 """A nonlinear disturbance observer: the lumped generalised force the model does not explain.
 
-The vehicle obeys (Fossen 2021, the 6-DoF equations of motion in body axes)
+The vehicle obeys (Fossen 2021, the 6-DoF equations of motion in body axes)::
 
     M nu' + chi(eta, nu) = tau + d,      chi = C(nu) nu + D(nu) nu + g(eta),
 
@@ -13,7 +13,7 @@ plant does, not what the model believes.
 
 The design is the nonlinear disturbance observer of Chen, Ballance, Gawthrop and O'Reilly
 (IEEE Trans. Ind. Electron. 47(4), 2000, "A nonlinear disturbance observer for robotic
-manipulators") with p(nu) = K M nu, i.e. the constant observer gain L = K = diag(omega):
+manipulators") with p(nu) = K M nu, i.e. the constant observer gain L = K = diag(omega)::
 
     d_hat = z + K M nu,      z' = -K z - K (K M nu + tau - chi(eta, nu)),
 
@@ -21,7 +21,7 @@ whose error obeys e' = -K e + d' for any nu: each axis of the estimate follows t
 force through a first-order lag of bandwidth omega_i [rad/s]. Sampled at Ts with the input
 held over the sample (zero-order hold) and chi integrated by the trapezoidal rule, one step
 of it is (the first-order lag discretised exactly for a force held over the sample,
-a = exp(-omega Ts))
+a = exp(-omega Ts))::
 
     r_k     = M (nu_k - nu_{k-1}) / Ts - tau_{k-1} + (chi_{k-1} + chi_k) / 2
     d_hat_k = a d_hat_{k-1} + (1 - a) r_k,
@@ -58,7 +58,18 @@ from auv_msgs_py.core.params import ConfigError, Section
 @dataclass(frozen=True)
 class ObserverParameters:
     """`controller.observer.*`: on or off, the estimate's bandwidth per axis, and the odometry's
-    latency in samples (the measured velocity change then answers an input applied that much earlier)."""
+    latency in samples (the measured velocity change then answers an input applied that much earlier).
+
+    Attributes
+    ----------
+    enabled : bool
+        Whether the controller's feedforward uses the estimate.
+    bandwidth : ndarray, shape (6,)
+        omega per axis X Y Z K M N [rad/s]: each axis of d_hat follows the force through a first-order
+        lag of this bandwidth.
+    delay_samples : int
+        D, the odometry's latency [samples] (>= 0 once read).
+    """
 
     enabled: bool = False
     bandwidth: np.ndarray = field(default_factory=lambda: np.full(6, 10.0))   # omega per axis X Y Z K M N [rad/s]
@@ -67,7 +78,24 @@ class ObserverParameters:
     @classmethod
     def from_section(cls, section: Section, odometry_delay=None):
         """Read `controller.observer.*`; delay_samples -1 is the odometry's own delay, `odometry_delay`
-        (sensors.odometry.delay_samples, which the scenario knows and a node is told)."""
+        (sensors.odometry.delay_samples, which the scenario knows and a node is told).
+
+        Parameters
+        ----------
+        section : Section
+            The `controller.observer` section (enabled, bandwidth_radps [rad/s], delay_samples).
+        odometry_delay : int, optional
+            sensors.odometry.delay_samples [samples], where the caller knows it.
+
+        Returns
+        -------
+        ObserverParameters
+
+        Raises
+        ------
+        ConfigError
+            For delay_samples -1 without `odometry_delay`.
+        """
         delay = section.integer("delay_samples")
         params = cls(enabled=section.flag("enabled"), bandwidth=np.array(section.vector("bandwidth_radps")),
                      delay_samples=delay)
@@ -81,7 +109,21 @@ class ObserverParameters:
 
 
 def noise_gain(bandwidth, sample_time):
-    """Stationary std of d_hat per unit std of white noise on M nu [1/s]: (1 - a) sqrt(2 / (1 + a)) / Ts."""
+    """Stationary std of d_hat per unit std of white noise on M nu [1/s]: (1 - a) sqrt(2 / (1 + a)) / Ts.
+
+    Parameters
+    ----------
+    bandwidth : float or array_like
+        omega per axis [rad/s], e.g. shape (6,).
+    sample_time : float
+        Ts [s].
+
+    Returns
+    -------
+    ndarray
+        The gain per axis [1/s], of `bandwidth`'s shape, with a = exp(-omega Ts): N of d_hat per
+        kg m/s (or N m per kg m^2/s) of noise.
+    """
     keep = np.exp(-np.asarray(bandwidth, dtype=float) * sample_time)
     return (1.0 - keep) * np.sqrt(2.0 / (1.0 + keep)) / sample_time
 
@@ -92,6 +134,22 @@ class DisturbanceObserver:
     Each sample: `update(nu, chi)` with the measured velocity and the model's chi at the
     measured state gives d_hat_k; `applied(tau)` then records the input applied over the
     sample that follows.
+
+    Parameters
+    ----------
+    mass : array_like, shape (6, 6)
+        The model's M [kg, kg m, kg m^2].
+    bandwidth : float or array_like, shape (6,)
+        omega per axis X Y Z K M N [rad/s].
+    sample_time : float
+        Ts [s].
+    delay_samples : int
+        D, the odometry's latency [samples]; 0 by default.
+
+    Attributes
+    ----------
+    estimate : ndarray, shape (6,)
+        The newest d_hat, FRD [N, N m]; zeros until the first estimate.
     """
 
     def __init__(self, mass, bandwidth, sample_time, delay_samples=0):
@@ -106,7 +164,21 @@ class DisturbanceObserver:
 
     def update(self, nu, chi):
         """d_hat_k from the measured nu_k (FRD [m/s, rad/s]) and chi_k = chi(eta_k, nu_k) [N, N m];
-        with the odometry D samples late, the estimate is that of the force D samples ago."""
+        with the odometry D samples late, the estimate is that of the force D samples ago.
+
+        Parameters
+        ----------
+        nu : array_like, shape (6,)
+            The measured body velocity nu_k, FRD [m/s, rad/s].
+        chi : array_like, shape (6,)
+            chi_k, the model's C(nu) nu + D(nu) nu + g(eta) at the measured state, FRD [N, N m].
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            d_hat_k, FRD [N, N m] (the `estimate` attribute itself); unchanged while there is no
+            previous sample or no input old enough, or when r_k is not finite.
+        """
         nu, chi = np.asarray(nu, dtype=float), np.asarray(chi, dtype=float)
         if self._previous is not None and len(self._inputs) == self._inputs.maxlen:
             last_nu, last_chi = self._previous
@@ -126,5 +198,11 @@ class DisturbanceObserver:
         self._inputs.clear()
 
     def applied(self, tau):
-        """The input applied over the coming sample, FRD [N, N m], within the controller's bound."""
+        """The input applied over the coming sample, FRD [N, N m], within the controller's bound.
+
+        Parameters
+        ----------
+        tau : array_like, shape (6,)
+            tau_k, the command as applied (clipped to the controller's bound), FRD [N, N m].
+        """
         self._inputs.append(np.asarray(tau, dtype=float))

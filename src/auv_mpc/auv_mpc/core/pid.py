@@ -4,7 +4,7 @@ On the same 6-D LOS reference y_ref = [x_los y_los z_los 0 theta_p psi_p] (paper
 with the same model feedforward the MPC uses and the same input bound. This is the
 nonlinear PID of Fossen (2021, Part II: PID pole placement on a feedback-linearised
 (computed-torque) model): the model terms are cancelled and each degree of freedom is a
-decoupled mass-normalised second-order loop,
+decoupled mass-normalised second-order loop::
 
     e      = J(eta)^-1 (eta - y_ref)                 (angles wrapped; body axes, FRD)
     a      = -Kp e - Kd nu - Ki z,      z' = e       (z: the integral, with anti-windup)
@@ -19,7 +19,7 @@ share of the acceleration stays within what the bound allows (conditional integr
 a clamp). Integral action is off (Ti = 0) in surge: the LOS point is always rho_c ahead, so
 the along-track error never vanishes and an integral would only accelerate the vehicle.
 
-How the preset's gains were chosen (README, "Robustness"): in surge the LOS lookahead makes
+How the preset's gains were chosen (docs/robustness.md): in surge the LOS lookahead makes
 the cruise speed u = rho_c wn / (2 zeta); wn = 3.2 rad/s at zeta = 1 gives the paper's
 0.8 m/s at rho_c = L/6. The other axes are placed like a well-damped autopilot (zeta 0.9)
 at the bandwidth the tuned MPC's angle loop has (wn = 1.5 rad/s), with integral action on
@@ -40,7 +40,21 @@ ANGLES = slice(3, 6)
 
 @dataclass(frozen=True)
 class PidParameters:
-    """Per-axis gains (surge, sway, heave, roll, pitch, yaw) and the shared timing and bound."""
+    """Per-axis gains (surge, sway, heave, roll, pitch, yaw) and the shared timing and bound.
+
+    Attributes
+    ----------
+    sample_time : float
+        Ts, the integration step of the integral [s].
+    natural_frequency : ndarray, shape (6,)
+        wn per axis [rad/s].
+    damping_ratio : ndarray, shape (6,)
+        zeta per axis [-].
+    integral_time : ndarray, shape (6,)
+        Ti per axis [s]; 0 switches the axis's integral off.
+    input_bound : ndarray, shape (6,)
+        ``|tau_i| <= input_bound_i``, FRD [N, N m].
+    """
 
     sample_time: float
     natural_frequency: np.ndarray   # wn per axis [rad/s], (6,)
@@ -50,7 +64,21 @@ class PidParameters:
 
     @classmethod
     def from_section(cls, section: Section, sample_time, input_bound):
-        """Read `controller.pid.*`."""
+        """Read `controller.pid.*`.
+
+        Parameters
+        ----------
+        section : Section
+            The `controller.pid` section (natural_frequency_radps, damping_ratio, integral_time_s).
+        sample_time : float
+            Ts of the control loop [s].
+        input_bound : array_like, shape (6,)
+            The vehicle's input bound, FRD [N, N m].
+
+        Returns
+        -------
+        PidParameters
+        """
         params = cls(sample_time=sample_time,
                      natural_frequency=np.array(section.vector("natural_frequency_radps")),
                      damping_ratio=np.array(section.vector("damping_ratio")),
@@ -61,7 +89,20 @@ class PidParameters:
 
     @property
     def gains(self):
-        """(Kp [1/s^2], Kd [1/s], Ki [1/s^3]) per axis, from wn, zeta and Ti."""
+        """(Kp [1/s^2], Kd [1/s], Ki [1/s^3]) per axis, from wn, zeta and Ti.
+
+        Kp e, Kd nu and Ki z, for e in [m, rad], nu in [m/s, rad/s] and the integral z in [m s, rad s],
+        are accelerations in [m/s^2, rad/s^2].
+
+        Returns
+        -------
+        kp : ndarray, shape (6,)
+            Kp = wn^2 [1/s^2].
+        kd : ndarray, shape (6,)
+            Kd = 2 zeta wn [1/s].
+        ki : ndarray, shape (6,)
+            Ki = wn^2 / Ti [1/s^3]; 0 where Ti <= 0 (the integral off).
+        """
         wn, zeta, ti = self.natural_frequency, self.damping_ratio, self.integral_time
         kp = wn ** 2
         ki = np.divide(kp, ti, out=np.zeros(6), where=ti > 0.0)
@@ -70,7 +111,25 @@ class PidParameters:
 
 @dataclass(frozen=True)
 class PidResult:
-    """One step's output; the fields a node or the loop reads from either controller."""
+    """One step's output; the fields a node or the loop reads from either controller.
+
+    Attributes
+    ----------
+    tau : ndarray, shape (6,)
+        Generalised force to apply, FRD [N, N m], within the bound.
+    status : str
+        "pid", or "non-finite input" for the fallback.
+    iterations : int
+        0: nothing iterates.
+    solve_time : float
+        Wall time of the step [s].
+    fallback : bool
+        True when tau is the bounded hold-velocity force (non-finite input).
+    restarted : bool
+        Always False.
+    worst_case_cost : float
+        nan: the PID has no cost.
+    """
 
     tau: np.ndarray         # generalised force to apply, FRD, within the bound [N, N m]
     status: str
@@ -82,7 +141,15 @@ class PidResult:
 
 
 class PidAutopilot:
-    """The PID baseline of one vehicle; solve(eta, nu, y_ref) once per sample."""
+    """The PID baseline of one vehicle; solve(eta, nu, y_ref) once per sample.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model: M [kg, kg m, kg m^2] and chi(eta, nu) for the feedforward.
+    params : PidParameters
+        Gains, Ts and the input bound.
+    """
 
     def __init__(self, vehicle: Vehicle, params: PidParameters):
         self.vehicle = vehicle
@@ -95,14 +162,47 @@ class PidAutopilot:
                                          where=self._ki > 0.0)
 
     def error(self, eta, y_ref):
-        """e = J(eta)^-1 (eta - y_ref): the pose error in body axes [m, rad], angles wrapped."""
+        """e = J(eta)^-1 (eta - y_ref): the pose error in body axes [m, rad], angles wrapped.
+
+        Parameters
+        ----------
+        eta : array_like, shape (6,)
+            Measured pose, NED position [m] and ZYX angles [rad].
+        y_ref : array_like, shape (6,)
+            The reference, NED [m] and ZYX angles [rad].
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            e: the position error in FRD [m] (R^T times the NED offset) and the wrapped angle error
+            mapped by T(phi, theta)^-1 onto the body rates' axes [rad].
+        """
         offset = np.asarray(eta, dtype=float) - np.asarray(y_ref, dtype=float)
         offset[ANGLES] = wrap_angle(offset[ANGLES])
         return np.linalg.solve(kinematics_matrix(eta), offset)
 
     def solve(self, eta, nu, y_ref, feedforward=None):
         """tau for the measured eta (NED), nu (FRD) and the reference y_ref (NED, ZYX angles);
-        `feedforward` (6,) [N, N m] in place of chi(eta, nu), as MinimaxMpc.solve takes it."""
+        `feedforward` (6,) [N, N m] in place of chi(eta, nu), as MinimaxMpc.solve takes it.
+
+        Parameters
+        ----------
+        eta : array_like, shape (6,)
+            Measured pose, NED position [m] and ZYX angles [rad].
+        nu : array_like, shape (6,)
+            Measured body velocity, FRD [m/s, rad/s].
+        y_ref : array_like, shape (6,)
+            The reference, NED [m] and ZYX angles [rad].
+        feedforward : array_like, shape (6,), optional
+            FRD [N, N m], in place of chi(eta, nu); None: chi.
+
+        Returns
+        -------
+        PidResult
+            tau = sat(M a + chi), FRD [N, N m]; the integral advances by e Ts on the axes not at
+            their bound, then is clamped. A non-finite eta, nu or y_ref gives the fallback tau = chi
+            clipped to the bound (NaN as 0), the integral untouched.
+        """
         started = time.perf_counter()
         eta, nu = np.asarray(eta, dtype=float), np.asarray(nu, dtype=float)
         bound = self.params.input_bound

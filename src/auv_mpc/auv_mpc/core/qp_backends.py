@@ -1,6 +1,6 @@
 """QP solvers behind the minimax MPC: one problem, two backends (`mpc.solver`).
 
-The problem (paper Sec. 3.2, the minimax QP in x = [U; t] built by `minimax.MinimaxMpc`) is
+The problem (paper Sec. 3.2, the minimax QP in x = [U; t] built by `minimax.MinimaxMpc`) is::
 
     min 0.5 x'Px + q'x   s.t.   l <= A x <= u,
 
@@ -46,12 +46,17 @@ _DAQP_STATUS = {1: "optimal", 2: "soft optimal", -1: "primal infeasible", -2: "c
 class QpStructure:
     """The constant part of the QP.
 
-    Parameters
+    Attributes
     ----------
-    p_matrix : scipy.sparse matrix (n, n), symmetric positive definite.
-    linear : ndarray (n,), the cost's linear term q.
-    rows, cols : int ndarrays (nnz,), A's structural entries, in the order the values come.
-    shape : (m, n) of A.
+    p_matrix : scipy.sparse matrix, shape (n, n)
+        P, symmetric positive definite (minimax: 2 blockdiag(I_Nu kron R, diag(q, ..., q)), n = 6 Nu
+        + 6 N; only semidefinite if some q_i = 0, which MpcParameters accepts).
+    linear : ndarray, shape (n,)
+        The cost's linear term q.
+    rows, cols : ndarray of int, shape (nnz,)
+        A's structural entries, in the order the values come.
+    shape : tuple of 2 int
+        (m, n) of A.
     """
 
     p_matrix: sparse.spmatrix
@@ -63,6 +68,22 @@ class QpStructure:
 
 @dataclass(frozen=True)
 class QpSolution:
+    """One solve's result, the same from either backend.
+
+    Attributes
+    ----------
+    x : ndarray, shape (n,), or None
+        The primal solution, None when the solver gave none.
+    objective : float
+        0.5 x'Px + q'x at x.
+    status : str
+        The solver's own status text.
+    iterations : int
+        The solver's iterations.
+    usable : bool
+        A solution to act on: solved, finite.
+    """
+
     x: np.ndarray | None    # the primal solution (n,), None when the solver gave none
     objective: float        # 0.5 x'Px + q'x at x
     status: str             # the solver's own status text
@@ -71,7 +92,21 @@ class QpSolution:
 
 
 class OsqpBackend:
-    """OSQP set up once (scaled from `a_values_setup`, values with no structural zero)."""
+    """OSQP set up once (scaled from `a_values_setup`, values with no structural zero).
+
+    Parameters
+    ----------
+    structure : QpStructure
+        P, q and A's pattern.
+    a_values_setup : array_like, shape (nnz,)
+        Representative values of A in triplet order, none zero: OSQP scales the problem from them.
+    eps_abs, eps_rel : float
+        OSQP's absolute and relative tolerances.
+    max_iter : int
+        OSQP's iteration limit.
+    polishing : bool
+        OSQP's polish step.
+    """
 
     def __init__(self, structure: QpStructure, a_values_setup, *, eps_abs, eps_rel, max_iter, polishing):
         # A's values arrive in triplet order; csc_order maps them to OSQP's CSC order.
@@ -89,6 +124,15 @@ class OsqpBackend:
                            eps_abs=eps_abs, eps_rel=eps_rel, max_iter=max_iter)
 
     def update(self, a_values, lower, upper):
+        """The sample's data: A's values and the bounds.
+
+        Parameters
+        ----------
+        a_values : ndarray, shape (nnz,)
+            A's values in the structure's triplet order.
+        lower, upper : ndarray, shape (m,)
+            l and u; +-inf where a side is open.
+        """
         self._solver.update(Ax=a_values[self._csc_order], l=lower, u=upper)
 
     def solve(self):
@@ -98,7 +142,14 @@ class OsqpBackend:
         KeyboardInterrupt), and an interrupted step solved again (from where the interrupted
         solve stopped, so its last bits may differ), so that a Ctrl-C neither goes unheard nor
         turns into a fallback. Blocking the signal around the solve cannot do this:
-        the kernel then hands it to another thread (DDS has several), where OSQP takes it all the same."""
+        the kernel then hands it to another thread (DDS has several), where OSQP takes it all the same.
+
+        Returns
+        -------
+        QpSolution
+            Usable when OSQP's status is "solved" or "solved inaccurate" and x is finite; after
+            _OSQP_INTERRUPTED_RETRIES interrupted solves in a row, the last one's (not usable).
+        """
         for _ in range(_OSQP_INTERRUPTED_RETRIES):
             result = self._solver.solve(raise_error=False)
             if _osqp_took_a_sigint():
@@ -123,6 +174,20 @@ class DaqpBackend:
     one finite side); DAQP takes +-inf as an open side. Warm start: an update without a
     `sense` keeps the active set of the previous solve, so a sample whose active set did not
     change solves in one iteration.
+
+    Parameters
+    ----------
+    structure : QpStructure
+        P, q and A's pattern (A is held dense, shape (m, n)).
+    a_values_setup : array_like, shape (nnz,)
+        Initial values of A in triplet order.
+    primal_tolerance, dual_tolerance : float
+        DAQP's primal and dual feasibility tolerances.
+
+    Raises
+    ------
+    ValueError
+        When DAQP's setup fails (a negative exit flag).
     """
 
     def __init__(self, structure: QpStructure, a_values_setup, *, primal_tolerance, dual_tolerance):
@@ -141,10 +206,27 @@ class DaqpBackend:
         self._model.settings = {"primal_tol": primal_tolerance, "dual_tol": dual_tolerance}
 
     def update(self, a_values, lower, upper):
+        """The sample's data: A's values and the bounds; the active set is kept (warm start).
+
+        Parameters
+        ----------
+        a_values : ndarray, shape (nnz,)
+            A's values in the structure's triplet order.
+        lower, upper : ndarray, shape (m,)
+            l and u; +-inf where a side is open.
+        """
         np.put(self._a_dense, self._flat_index, a_values)
         self._model.update(A=self._a_dense, bupper=upper, blower=lower)
 
     def solve(self):
+        """Solve from the previous active set.
+
+        Returns
+        -------
+        QpSolution
+            Usable when DAQP's exit flag is > 0 (a solution) and x is finite; the status names the
+            exit flag.
+        """
         x, objective, exitflag, info = self._model.solve()
         usable = exitflag > 0 and x is not None and bool(np.all(np.isfinite(x)))
         return QpSolution(x=None if x is None else np.array(x), objective=float(objective),

@@ -18,12 +18,41 @@ def beyond(values, limit):
     """True when any of `values` (floats) is non-finite or its magnitude exceeds `limit`.
 
     On Python floats: the plant asks this every sample, and for three values numpy's
-    reductions cost several times more."""
+    reductions cost several times more.
+
+    Parameters
+    ----------
+    values : iterable of float
+        The values to check, in `limit`'s unit.
+    limit : float
+        The largest magnitude allowed, e.g. POSITION_LIMIT_M [m] or FORCE_LIMIT_N [N].
+
+    Returns
+    -------
+    bool
+        True if some value is NaN, infinite or beyond +-limit.
+    """
     return not all(abs(v) <= limit and math.isfinite(v) for v in values)
 
 
 def state_out_of_bounds(eta, nu):
-    """Why the state (eta NED, nu FRD) is not physical, or None if it is."""
+    """Why the state (eta NED, nu FRD) is not physical, or None if it is.
+
+    Parameters
+    ----------
+    eta : array_like, shape (6,)
+        Pose, NED position [m] and ZYX angles [rad].
+    nu : array_like, shape (6,)
+        Body velocity, FRD [m/s, rad/s].
+
+    Returns
+    -------
+    str or None
+        The first violation found, in this order: a position not finite or beyond POSITION_LIMIT_M
+        on some axis, an attitude not finite (the angles have no bound), a linear velocity not finite
+        or beyond LINEAR_VELOCITY_LIMIT_MPS, an angular one not finite or beyond
+        ANGULAR_VELOCITY_LIMIT_RADPS; None when there is none.
+    """
     eta, nu = [float(v) for v in eta], [float(v) for v in nu]
     if beyond(eta[:3], POSITION_LIMIT_M):
         return f"position {eta[:3]} beyond +-{POSITION_LIMIT_M:g} m"

@@ -19,7 +19,18 @@ NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 
 
 def wrap_angle(angle):
-    """Wrap an angle (or array of angles) to [-pi, pi)."""
+    """Wrap an angle (or array of angles) to [-pi, pi).
+
+    Parameters
+    ----------
+    angle : float or array_like
+        Angle or angles [rad], of any shape.
+
+    Returns
+    -------
+    ndarray
+        The wrapped angles [rad], of `angle`'s shape (a 0-d array for a scalar).
+    """
     return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 
@@ -28,6 +39,16 @@ def rotation_zyx(phi, theta, psi):
 
     Fossen (2021) Ch. 2, zyx convention. Angles [rad]; returns a (3, 3) ndarray mapping FRD
     body vectors to NED.
+
+    Parameters
+    ----------
+    phi, theta, psi : float
+        Roll, pitch and yaw, ZYX Euler angles of FRD in NED [rad].
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        R [-], orthogonal: v_NED = R v_FRD.
     """
     cphi, sphi = np.cos(phi), np.sin(phi)
     cth, sth = np.cos(theta), np.sin(theta)
@@ -44,6 +65,17 @@ def euler_rate_matrix(phi, theta):
 
     Fossen (2021) Ch. 2. Angles [rad]; returns a (3, 3) ndarray. Singular at theta = +-pi/2
     (gimbal lock), as every ZYX representation is.
+
+    Parameters
+    ----------
+    phi, theta : float
+        Roll and pitch [rad] (T does not depend on the yaw).
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        T [-]: [phi_dot theta_dot psi_dot] = T [p q r], both in [rad/s]; its entries grow without
+        bound as cos(theta) goes to 0 (no error is raised).
     """
     cphi, sphi = np.cos(phi), np.sin(phi)
     cth, tth = np.cos(theta), np.tan(theta)
@@ -57,7 +89,15 @@ def euler_rate_matrix(phi, theta):
 def kinematics_matrix(eta):
     """J(eta) = blockdiag(J1, J2) of the paper's eq. (1), eta_dot = J(eta) nu.
 
-    eta : (6,) NED position [m] and ZYX angles [rad]. Returns a (6, 6) ndarray.
+    Parameters
+    ----------
+    eta : array_like, shape (6,)
+        Pose, NED position [m] and ZYX angles [rad] (only the angles matter).
+
+    Returns
+    -------
+    ndarray, shape (6, 6)
+        J(eta) [-]: eta_dot [m/s, rad/s] = J(eta) nu for nu, FRD [m/s, rad/s].
     """
     phi, theta, psi = eta[3], eta[4], eta[5]
     jac = np.zeros((6, 6))
@@ -67,7 +107,20 @@ def kinematics_matrix(eta):
 
 
 def kinematics(eta, nu):
-    """eta_dot = J(eta) nu, written out (the plant's hot path; equal to kinematics_matrix @ nu)."""
+    """eta_dot = J(eta) nu, written out (the plant's hot path; equal to kinematics_matrix @ nu).
+
+    Parameters
+    ----------
+    eta : sequence of float, shape (6,)
+        Pose, NED position [m] and ZYX angles [rad] (only the angles matter).
+    nu : ndarray, shape (6,)
+        Body velocity, FRD [m/s, rad/s] (an ndarray: the code calls its tolist()).
+
+    Returns
+    -------
+    ndarray, shape (6,)
+        eta_dot: NED velocity [m/s] and ZYX Euler rates [rad/s].
+    """
     phi, theta, psi = eta[3], eta[4], eta[5]
     u, v, w, p, q, r = nu.tolist()
     cphi, sphi = math.cos(phi), math.sin(phi)
@@ -84,12 +137,35 @@ def kinematics(eta, nu):
 
 
 def euler_from_rotation(rot):
-    """ZYX Euler angles (phi, theta, psi) of a rotation matrix."""
+    """ZYX Euler angles (phi, theta, psi) of a rotation matrix.
+
+    Parameters
+    ----------
+    rot : array_like, shape (3, 3)
+        A rotation matrix, such as R = rotation_zyx(phi, theta, psi).
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        [phi, theta, psi] [rad]: theta = -arcsin(R[2, 0]) in [-pi/2, pi/2] (the argument clipped to
+        [-1, 1]), phi and psi from arctan2, in [-pi, pi].
+    """
     return np.array(_euler_of_rows(np.asarray(rot, dtype=float).tolist()))
 
 
 def quaternion_from_rotation(rot):
-    """Unit quaternion [x y z w] (ROS order, w >= 0) of a rotation matrix."""
+    """Unit quaternion [x y z w] (ROS order, w >= 0) of a rotation matrix.
+
+    Parameters
+    ----------
+    rot : array_like, shape (3, 3)
+        A rotation matrix.
+
+    Returns
+    -------
+    ndarray, shape (4,)
+        [x y z w], normalised, w >= 0 [-].
+    """
     return np.array(_quaternion_of_rows(np.asarray(rot, dtype=float).tolist()))
 
 
@@ -97,22 +173,75 @@ def rotation_from_quaternion(quat):
     """Rotation matrix of a quaternion [x y z w]; the quaternion is normalised first.
 
     Raises ValueError for a quaternion of (near) zero norm, which names no rotation.
+
+    Parameters
+    ----------
+    quat : array_like, shape (4,)
+        [x y z w] (ROS order), of any nonzero norm.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The rotation matrix [-].
+
+    Raises
+    ------
+    ValueError
+        When the norm is not finite or below 1e-9.
     """
     return np.array(_rows_of_quaternion(quat))
 
 
 def quaternion_from_euler(phi, theta, psi):
-    """Quaternion [x y z w] of ZYX Euler angles (same frame pair as the angles)."""
+    """Quaternion [x y z w] of ZYX Euler angles (same frame pair as the angles).
+
+    Parameters
+    ----------
+    phi, theta, psi : float
+        ZYX Euler angles [rad].
+
+    Returns
+    -------
+    ndarray, shape (4,)
+        [x y z w], normalised, w >= 0 [-].
+    """
     return quaternion_from_rotation(rotation_zyx(phi, theta, psi))
 
 
 def euler_from_quaternion(quat):
-    """ZYX Euler angles of a quaternion [x y z w]."""
+    """ZYX Euler angles of a quaternion [x y z w].
+
+    Parameters
+    ----------
+    quat : array_like, shape (4,)
+        [x y z w] (ROS order); normalised first.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        [phi, theta, psi] [rad], as euler_from_rotation gives them.
+
+    Raises
+    ------
+    ValueError
+        For a quaternion of non-finite or (near) zero norm (below 1e-9).
+    """
     return euler_from_rotation(rotation_from_quaternion(quat))
 
 
 def ned_to_enu(vector):
-    """World-frame vectors (position, velocity; one or an (n, 3) array) from NED to ENU; also back."""
+    """World-frame vectors (position, velocity; one or an (n, 3) array) from NED to ENU; also back.
+
+    Parameters
+    ----------
+    vector : array_like, shape (3,) or (n, 3)
+        One vector, or one per row, in NED (or ENU for enu_to_ned), in any unit.
+
+    Returns
+    -------
+    ndarray, shape (3,) or (n, 3)
+        The same vectors in ENU (or NED): x and y swapped, z negated; the unit unchanged.
+    """
     vector = np.asarray(vector, dtype=float)
     if vector.ndim == 1:
         return np.array(_swap_ned_enu(*vector.tolist()))
@@ -123,7 +252,18 @@ enu_to_ned = ned_to_enu
 
 
 def frd_to_flu(vector):
-    """A body-frame vector (velocity, rate, force, torque) from FRD to FLU; also back."""
+    """A body-frame vector (velocity, rate, force, torque) from FRD to FLU; also back.
+
+    Parameters
+    ----------
+    vector : array_like, shape (3,)
+        In FRD (or FLU for flu_to_frd), in any unit.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        In FLU (or FRD): y and z negated; the unit unchanged.
+    """
     return np.array(_flip_frd_flu(*np.asarray(vector, dtype=float).tolist()))
 
 
@@ -131,7 +271,18 @@ flu_to_frd = frd_to_flu
 
 
 def body_6d_frd_to_flu(vec6):
-    """A 6-vector [linear; angular] (twist or wrench) from FRD to FLU; also back."""
+    """A 6-vector [linear; angular] (twist or wrench) from FRD to FLU; also back.
+
+    Parameters
+    ----------
+    vec6 : array_like, shape (6,)
+        [u v w p q r] [m/s, rad/s] or [X Y Z K M N] [N, N m], FRD (or FLU for body_6d_flu_to_frd).
+
+    Returns
+    -------
+    ndarray, shape (6,)
+        In FLU (or FRD): the y and z components of both halves negated; the units unchanged.
+    """
     u, v, w, p, q, r = np.asarray(vec6, dtype=float).tolist()
     return np.array([*_flip_frd_flu(u, v, w), *_flip_frd_flu(p, q, r)])
 
@@ -141,7 +292,18 @@ body_6d_flu_to_frd = body_6d_frd_to_flu
 
 def rotation_ned_frd_to_enu_flu(rot_ned_frd):
     """Attitude of base_link (FLU) in map (ENU) from the attitude of FRD in NED:
-    NED_TO_ENU @ R @ diag(1, -1, -1)."""
+    NED_TO_ENU @ R @ diag(1, -1, -1).
+
+    Parameters
+    ----------
+    rot_ned_frd : array_like, shape (3, 3)
+        R, mapping FRD body vectors to NED (or, for rotation_enu_flu_to_ned_frd, FLU to ENU).
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The rotation mapping FLU body vectors to ENU (or FRD to NED) [-].
+    """
     return np.array(_between_ned_frd_and_enu_flu(np.asarray(rot_ned_frd, dtype=float).tolist()))
 
 
@@ -149,26 +311,100 @@ rotation_enu_flu_to_ned_frd = rotation_ned_frd_to_enu_flu
 
 
 def eta_to_pose_enu(eta):
-    """Pose in map/base_link (position ENU, quaternion [x y z w]) from NED/FRD eta."""
+    """Pose in map/base_link (position ENU, quaternion [x y z w]) from NED/FRD eta.
+
+    Parameters
+    ----------
+    eta : array_like, shape (6,)
+        Pose, NED position [m] and ZYX angles of FRD in NED [rad].
+
+    Returns
+    -------
+    position : ndarray, shape (3,)
+        Position in map, ENU [m].
+    quaternion : ndarray, shape (4,)
+        [x y z w] of base_link (FLU) in map (ENU), w >= 0 [-].
+    """
     rows = _between_ned_frd_and_enu_flu(rotation_zyx(eta[3], eta[4], eta[5]).tolist())
     return np.array(_swap_ned_enu(float(eta[0]), float(eta[1]), float(eta[2]))), np.array(_quaternion_of_rows(rows))
 
 
 def pose_enu_to_eta(position_enu, quat_enu_flu):
-    """NED/FRD eta from a pose in map/base_link (position ENU, quaternion [x y z w])."""
+    """NED/FRD eta from a pose in map/base_link (position ENU, quaternion [x y z w]).
+
+    Parameters
+    ----------
+    position_enu : array_like, shape (3,)
+        Position in map, ENU [m].
+    quat_enu_flu : array_like, shape (4,)
+        [x y z w] of base_link (FLU) in map (ENU); normalised first.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+        eta: NED position [m] and ZYX angles of FRD in NED [rad].
+
+    Raises
+    ------
+    ValueError
+        For a quaternion of non-finite or (near) zero norm (below 1e-9).
+    """
     x, y, z = np.asarray(position_enu, dtype=float).tolist()
     rows = _between_ned_frd_and_enu_flu(_rows_of_quaternion(quat_enu_flu))
     return np.array([*_swap_ned_enu(x, y, z), *_euler_of_rows(rows)])
 
 
 def state_to_enu_flu(eta, nu):
-    """What odometry carries: (position ENU, quaternion [x y z w], linear FLU, angular FLU)."""
+    """What odometry carries: (position ENU, quaternion [x y z w], linear FLU, angular FLU).
+
+    Parameters
+    ----------
+    eta : array_like, shape (6,)
+        Pose, NED position [m] and ZYX angles [rad].
+    nu : array_like, shape (6,)
+        Body velocity, FRD [m/s, rad/s].
+
+    Returns
+    -------
+    position : ndarray, shape (3,)
+        Position in map, ENU [m].
+    quaternion : ndarray, shape (4,)
+        [x y z w] of base_link (FLU) in map (ENU).
+    linear : ndarray, shape (3,)
+        Linear velocity in base_link, FLU [m/s].
+    angular : ndarray, shape (3,)
+        Angular velocity in base_link, FLU [rad/s].
+    """
     position, quat = eta_to_pose_enu(eta)
     return position, quat, frd_to_flu(nu[:3]), frd_to_flu(nu[3:])
 
 
 def state_from_enu_flu(position, quat, linear, angular):
-    """eta (NED) and nu (FRD) back from odometry's frames."""
+    """eta (NED) and nu (FRD) back from odometry's frames.
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        Position in map, ENU [m].
+    quat : array_like, shape (4,)
+        [x y z w] of base_link (FLU) in map (ENU).
+    linear : array_like, shape (3,)
+        Linear velocity in base_link, FLU [m/s].
+    angular : array_like, shape (3,)
+        Angular velocity in base_link, FLU [rad/s].
+
+    Returns
+    -------
+    eta : ndarray, shape (6,)
+        NED position [m] and ZYX angles [rad].
+    nu : ndarray, shape (6,)
+        Body velocity, FRD [m/s, rad/s].
+
+    Raises
+    ------
+    ValueError
+        For a quaternion of non-finite or (near) zero norm (below 1e-9).
+    """
     u, v, w = np.asarray(linear, dtype=float).tolist()
     p, q, r = np.asarray(angular, dtype=float).tolist()
     return pose_enu_to_eta(position, quat), np.array([*_flip_frd_flu(u, v, w), *_flip_frd_flu(p, q, r)])
@@ -253,10 +489,36 @@ def as_measured(eta, nu):
 
     Messages carry float64 exactly, so this is bit for bit what the guidance and MPC
     nodes compute from /auv/odom; the plain loop uses it to match the ROS graph.
+
+    Parameters
+    ----------
+    eta : array_like, shape (6,)
+        True pose, NED position [m] and ZYX angles [rad].
+    nu : array_like, shape (6,)
+        True body velocity, FRD [m/s, rad/s].
+
+    Returns
+    -------
+    eta : ndarray, shape (6,)
+        The pose after ENU/FLU and back, NED [m] and ZYX [rad] (the angles as euler_from_rotation
+        gives them).
+    nu : ndarray, shape (6,)
+        The velocity after FLU and back, FRD [m/s, rad/s].
     """
     return state_from_enu_flu(*state_to_enu_flu(eta, nu))
 
 
 def reference_as_published(y_ref):
-    """y_ref after one trip through a PoseStamped in map (see as_measured)."""
+    """y_ref after one trip through a PoseStamped in map (see as_measured).
+
+    Parameters
+    ----------
+    y_ref : array_like, shape (6,)
+        Reference pose, NED position [m] and ZYX angles [rad].
+
+    Returns
+    -------
+    ndarray, shape (6,)
+        The same reference as the guidance's PoseStamped delivers it, NED [m] and ZYX [rad].
+    """
     return pose_enu_to_eta(*eta_to_pose_enu(y_ref))

@@ -12,13 +12,14 @@ github.com/ijimoh200/MPC-for-6DoF-AUVs, folder Chapter7), not physics; each is o
 statement `M = MRB + MA` after the added-mass blocks A11..A22; M is then indefinite, which
 is reported in `smallest_mass_eigenvalue`, not refused), `vehicle.heave_restoring:
 authors_code` (sin(phi) in the heave row of g(eta), the code's `gk`) and
-`vehicle.roll_damping: authors_code` (K_pp |q| p, the code's `Dk` row 4).
+`vehicle.roll_damping: authors_code` (``K_pp |q| p``, the code's `Dk` row 4).
 
 Which point the published inertias (Ixx, Iyy, Izz) = (5.8, 114, 114) kg m^2 are taken about
 is a separate choice, `vehicle.inertia_about`. M_RB = [[m I3, -m S(r_g)], [m S(r_g), I_o]]
 holds I_o, the inertia about the body origin (Fossen 2021, Ch. 3). Its Schur complement on
 the m I3 block is I_o + m S(r_g)^2 = I_c, the inertia about the centre of gravity, so
 M_RB > 0 exactly when I_c > 0 (Fossen's Property 3.1, M_RB = M_RB^T > 0, holds for any body):
+
   * `origin` (default; what `Naminow_AUV.m` does, `I0 = [Ixx 0 0; 0 Iyy 0; 0 0 Izz]` put
     into M_RB as `M22 = I0`): I_o = diag(Ixx, Iyy, Izz). With x_g = -1.378 m, I_c = I_o +
     m S(r_g)^2 = diag(5.8, 114 - 376, 114 - 376): M_RB is indefinite and only the added mass
@@ -55,13 +56,55 @@ def vehicle_file():
 
 
 def skew(vec):
-    """S(a) with S(a) b = a x b."""
+    """S(a) with S(a) b = a x b.
+
+    Parameters
+    ----------
+    vec : array_like, shape (3,)
+        The vector a, in any unit.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The skew-symmetric matrix S(a), in a's unit.
+    """
     return np.array([[0.0, -vec[2], vec[1]], [vec[2], 0.0, -vec[0]], [-vec[1], vec[0], 0.0]])
 
 
 @dataclass(frozen=True)
 class VehicleParameters:
-    """Physical parameters, SI units; body-frame vectors in FRD about the body origin."""
+    """Physical parameters, SI units; body-frame vectors in FRD about the body origin.
+
+    Attributes
+    ----------
+    length : float
+        Vehicle length L [m].
+    weight : float
+        Weight W = m g [N].
+    buoyancy : float
+        Buoyancy B [N].
+    gravity : float
+        Gravitational acceleration g [m/s^2].
+    inertia : tuple of 3 float
+        (Ixx, Iyy, Izz) [kg m^2] about the point `inertia_about` names (module docstring).
+    center_of_gravity : tuple of 3 float
+        r_g, FRD, from the body origin [m].
+    center_of_buoyancy : tuple of 3 float
+        r_b, FRD, from the body origin [m].
+    damping : dict of str to float
+        Quadratic damping derivatives by Fossen's names (Xuu, Yvv, Zww, Yrr, Zqq, Mww, Mqq, Nvv, Nrr,
+        Kpp), in Fossen's sign; SI units, so that each term (Xuu abs(u) u, ...) is a force [N] or a
+        moment [N m].
+    added_mass : dict of str to float
+        Added-mass derivatives by Fossen's names (Xud, Yvd, Zwd, Kpd, Mqd, Nrd, Yrd, Zqd, Mwd, Nvd), in
+        Fossen's sign; SI units [kg, kg m, kg m^2].
+    added_mass_sign, heave_restoring, roll_damping : str
+        "fossen" (the default) or "authors_code" each: the authors' simulation, not physics (module
+        docstring).
+    inertia_about : str
+        "origin" (as published and in the authors' code; the default) or "center_of_gravity" (module
+        docstring).
+    """
 
     length: float
     weight: float
@@ -81,6 +124,18 @@ class VehicleParameters:
 
     @classmethod
     def from_section(cls, section: Section):
+        """Read `vehicle.*` (length_m, weight_n, buoyancy_n, gravity_mps2, inertia_kgm2, centres in m, ...).
+
+        Parameters
+        ----------
+        section : Section
+            The `vehicle` section of a parameter file; every key is read and checked.
+
+        Returns
+        -------
+        VehicleParameters
+            The values in the SI units the keys name.
+        """
         damping_section = section.section("quadratic_damping")
         added_section = section.section("added_mass")
         params = cls(
@@ -105,11 +160,51 @@ class VehicleParameters:
 
     @property
     def mass(self):
+        """The mass m = W / g [kg]."""
         return self.weight / self.gravity
 
 
 class Vehicle:
-    """M, C(nu), D(nu), g(eta) of one vehicle; all in NED/FRD."""
+    """M, C(nu), D(nu), g(eta) of one vehicle; all in NED/FRD.
+
+    Parameters
+    ----------
+    params : VehicleParameters
+        The vehicle's physical parameters.
+
+    Attributes
+    ----------
+    params : VehicleParameters
+        The parameters the matrices were built from.
+    mass_rigid_body : ndarray, shape (6, 6)
+        M_RB = [[m I3, -m S(r_g)], [m S(r_g), I_o]] about the body origin [kg, kg m, kg m^2].
+    mass_added : ndarray, shape (6, 6)
+        M_A: minus the added-mass derivatives (Fossen), or the derivatives as they are
+        (`added_mass_sign: authors_code`) [kg, kg m, kg m^2].
+    mass : ndarray, shape (6, 6)
+        M = M_RB + M_A [kg, kg m, kg m^2].
+    mass_inv : ndarray, shape (6, 6)
+        M^-1.
+    smallest_mass_eigenvalue : float
+        The smallest eigenvalue of M's symmetric part (M + M^T) / 2; > 0 unless the authors' signs
+        are used.
+    authors_added_mass, heave_sin_phi, roll_damping_q : bool
+        Which of the authors' switches are on (module docstring).
+    symmetric : bool
+        True when M and M^-1 have only the entries of a port-starboard and top-bottom symmetric hull
+        (surge and roll alone, sway with yaw, heave with pitch).
+    state_derivative : callable or None
+        For a `symmetric` vehicle, the plant's scalar hot path
+        state_derivative(phi, theta, psi, u, v, w, p, q, r, force) -> [eta_dot; nu_dot], a list of 12
+        floats; None otherwise.
+
+    Raises
+    ------
+    ImplausibleParameters
+        When M = M_RB + M_A is not positive definite (Fossen 2021, Ch. 6; the paper's eq. (2) assumes
+        it). The authors' signs (`added_mass_sign: authors_code`) are the labelled exception: an
+        indefinite M is kept (and reported in `smallest_mass_eigenvalue`).
+    """
 
     def __init__(self, params: VehicleParameters):
         self.params = params
@@ -184,8 +279,17 @@ class Vehicle:
         """D(nu) of the paper's eq. (2): quadratic damping (Fossen 2021, Ch. 6), with the sway-yaw
         and heave-pitch cross terms of the published derivatives (DESIGN section 4).
 
-        nu : (6,) body velocity, FRD [m/s, rad/s]. Returns a (6, 6) ndarray [kg/s, kg m^2/s]:
-        D(nu) nu is in [N, N m] and dissipates, nu^T D(nu) nu >= 0 for this vehicle.
+        Parameters
+        ----------
+        nu : array_like, shape (6,)
+            Body velocity [u v w p q r], FRD [m/s, rad/s].
+
+        Returns
+        -------
+        ndarray, shape (6, 6)
+            [kg/s, kg m^2/s]: D(nu) nu is in [N, N m] and dissipates, nu^T D(nu) nu >= 0 for this
+            vehicle. Each entry is a derivative (sign flipped) times the magnitude of one velocity;
+            with `roll_damping: authors_code` the roll entry is -Kpp abs(q), not -Kpp abs(p).
         """
         speed = np.abs(nu)
         u, v, w, p, q, r = speed
@@ -204,8 +308,16 @@ class Vehicle:
         """g(eta) of the paper's eq. (2): restoring forces and moments of weight W at r_g and
         buoyancy B at r_b for a submerged body (Fossen 2021, Ch. 4).
 
-        eta : (6,) pose, NED position [m] and ZYX angles [rad] (only phi and theta matter).
-        Returns a (6,) ndarray, FRD [N, N m].
+        Parameters
+        ----------
+        eta : array_like, shape (6,)
+            Pose, NED position [m] and ZYX angles [rad] (only phi and theta matter).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            g(eta), FRD [N, N m]; with `heave_restoring: authors_code` the heave row has sin(phi) in
+            place of cos(phi).
         """
         phi, theta = eta[3], eta[4]
         cphi, sphi, cth, sth = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
@@ -225,6 +337,18 @@ class Vehicle:
 
         Evaluated without forming C and D (the plant calls this 40 times a sample):
         C(nu) nu = [nu2 x a1; nu1 x a1 + nu2 x a2] with a = M nu; D(nu) nu and g(eta) term by term.
+
+        Parameters
+        ----------
+        eta : ndarray, shape (6,)
+            Pose, NED position [m] and ZYX angles [rad] (only phi and theta matter).
+        nu : ndarray, shape (6,)
+            Body velocity [u v w p q r], FRD [m/s, rad/s] (an ndarray: the code calls its tolist()).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            chi(eta, nu), FRD [N, N m].
         """
         a1x, a1y, a1z, a2x, a2y, a2z = (self.mass @ nu).tolist()
         u, v, w, p, q, r = nu.tolist()
@@ -254,16 +378,51 @@ class Vehicle:
     def acceleration(self, eta, nu, force):
         """nu_dot = M^-1 (force - chi(eta, nu)): the paper's eq. (2) solved for the acceleration.
 
-        eta : (6,) NED/ZYX pose; nu : (6,) FRD velocity; force : (6,) total generalised force,
-        control plus disturbance, FRD [N, N m]. Returns (6,) [m/s^2, rad/s^2].
+        Parameters
+        ----------
+        eta : ndarray, shape (6,)
+            Pose, NED position [m] and ZYX angles [rad].
+        nu : ndarray, shape (6,)
+            Body velocity, FRD [m/s, rad/s].
+        force : array_like, shape (6,)
+            Total generalised force, control plus disturbance, FRD [N, N m].
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            nu_dot, FRD [m/s^2, rad/s^2].
         """
         return self.mass_inv @ (force - self.chi(eta, nu))
 
     def kinetic_energy(self, nu):
+        """T = 0.5 nu^T M nu: the kinetic energy of body and added mass.
+
+        Parameters
+        ----------
+        nu : ndarray, shape (6,)
+            Body velocity, FRD [m/s, rad/s].
+
+        Returns
+        -------
+        float
+            T [J]; negative for some nu when M is indefinite (`added_mass_sign: authors_code`).
+        """
         return 0.5 * nu @ self.mass @ nu
 
     def potential_energy(self, eta):
-        """V(eta) with g(eta) = J(eta)^T grad V: weight and buoyancy at their points."""
+        """V(eta) with g(eta) = J(eta)^T grad V: weight and buoyancy at their points.
+
+        Parameters
+        ----------
+        eta : array_like, shape (6,)
+            Pose, NED position [m] and ZYX angles [rad] (z, phi and theta matter).
+
+        Returns
+        -------
+        float
+            V = -(W - B) z - [-sin(theta), cos(theta) sin(phi), cos(theta) cos(phi)] (W r_g - B r_b) [J],
+            defined up to a constant (V is not 0 at eta = 0).
+        """
         phi, theta = eta[3], eta[4]
         third_row = np.array([-np.sin(theta), np.cos(theta) * np.sin(phi), np.cos(theta) * np.cos(phi)])
         return -self._net_weight * eta[2] - third_row @ self._restoring_moment_arm
@@ -291,14 +450,17 @@ def _symmetric_derivative(vehicle):
 
         Parameters
         ----------
-        phi, theta, psi : float, ZYX Euler angles [rad] (the derivative does not depend on
-            the position).
-        u, v, w, p, q, r : float, FRD body velocity [m/s, rad/s].
-        force : sequence of 6 floats, total external generalised force, FRD [N, N m].
+        phi, theta, psi : float
+            ZYX Euler angles [rad] (the derivative does not depend on the position).
+        u, v, w, p, q, r : float
+            FRD body velocity [m/s, rad/s].
+        force : sequence of 6 float
+            Total external generalised force, FRD [N, N m].
 
         Returns
         -------
-        list of 12 floats: eta_dot (NED [m/s], Euler rates [rad/s]) then nu_dot (FRD).
+        list of 12 float
+            eta_dot (NED [m/s], Euler rates [rad/s]) then nu_dot (FRD [m/s^2, rad/s^2]).
         """
         cphi, sphi = cos(phi), sin(phi)
         cth, sth = cos(theta), sin(theta)

@@ -2,10 +2,12 @@
 
 `plant.actuators.*`, applied to each commanded generalised force before the plant integrates
 it (and held over the sample like every input):
-  * bound: each axis saturates at bound_scale_i times the controller's assumed |tau_i| bound;
+
+  * bound: each axis saturates at bound_scale_i times the controller's assumed ``|tau_i|`` bound;
   * lag: a first-order response tau' = (tau_cmd - tau) / T_i per axis, discretised exactly over
     one sample, tau_k = a tau_{k-1} + (1 - a) tau_cmd,k with a = exp(-Ts / T_i) (T_i = 0: none);
   * failure: from `failure_time_s` on, the axis `failed_axis` (0..5: X Y Z K M N) delivers zero.
+
 At the neutral values (scales 1, no lag, failed_axis -1) the command passes through unchanged,
 so every trajectory stays what it was.
 """
@@ -22,6 +24,20 @@ AXES = ("X", "Y", "Z", "K", "M", "N")
 
 @dataclass(frozen=True)
 class ActuatorParameters:
+    """`plant.actuators.*`: the actuators' bound, lag and failure (module docstring).
+
+    Attributes
+    ----------
+    bound_scale : tuple of 6 float
+        The share of the controller's input bound each axis delivers at most [-].
+    time_constant : tuple of 6 float
+        The first-order lag T_i per axis [s]; 0: none.
+    failed_axis : int
+        -1: none; 0..5: X Y Z K M N.
+    failure_time : float
+        Sim time from which the failed axis delivers zero [s].
+    """
+
     bound_scale: tuple = (1.0,) * 6     # of the controller's input bound [-]
     time_constant: tuple = (0.0,) * 6   # first-order lag T_i [s]; 0: none
     failed_axis: int = -1               # -1: none; 0..5: X Y Z K M N
@@ -29,6 +45,17 @@ class ActuatorParameters:
 
     @classmethod
     def from_section(cls, section: Section):
+        """Read `plant.actuators.*` (bound_scale, time_constant_s [s], failed_axis, failure_time_s [s]).
+
+        Parameters
+        ----------
+        section : Section
+            The `plant.actuators` section of a parameter file.
+
+        Returns
+        -------
+        ActuatorParameters
+        """
         params = cls(bound_scale=tuple(section.vector("bound_scale")),
                      time_constant=tuple(section.vector("time_constant_s")),
                      failed_axis=section.integer("failed_axis"), failure_time=section.number("failure_time_s"))
@@ -41,7 +68,22 @@ class ActuatorParameters:
 
 
 class Actuators:
-    """The force the actuators deliver over each sample, for the command of that sample."""
+    """The force the actuators deliver over each sample, for the command of that sample.
+
+    Parameters
+    ----------
+    params : ActuatorParameters
+        Bound scales, lags and failure.
+    input_bound : array_like, shape (6,)
+        The controller's input bound, FRD [N, N m].
+    sample_time : float
+        Ts [s]: the lag advances by a = exp(-Ts / T_i) per sample.
+
+    Attributes
+    ----------
+    bound : ndarray, shape (6,)
+        The delivered bound, bound_scale times input_bound, FRD [N, N m].
+    """
 
     def __init__(self, params: ActuatorParameters, input_bound, sample_time):
         self.params = params
@@ -50,7 +92,21 @@ class Actuators:
         self._delivered = np.zeros(6)
 
     def deliver(self, command, time):
-        """The delivered tau (FRD [N, N m]) for `command` at sim time `time` [s]."""
+        """The delivered tau (FRD [N, N m]) for `command` at sim time `time` [s].
+
+        Parameters
+        ----------
+        command : array_like, shape (6,)
+            The commanded generalised force, FRD [N, N m].
+        time : float
+            Sim time of the sample [s] (the failure applies from failure_time on, less 1e-9 s).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The delivered force, FRD [N, N m]: the command clipped to `bound`, through the lag, the
+            failed axis zero. At neutral parameters, `command` itself, unclipped (the plant clips it).
+        """
         if self.params.neutral:
             return command
         target = np.clip(command, -self.bound, self.bound)

@@ -26,6 +26,25 @@ from auv_msgs_py.core.params import Section
 
 @dataclass(frozen=True)
 class CurrentParameters:
+    """`plant.current.*`: the current's mean, its Gauss-Markov variation, and the seed.
+
+    Attributes
+    ----------
+    speed : float
+        Mean speed V_c [m/s]; 0 with no variation: no current at all.
+    direction : float
+        Mean direction it flows towards, alpha_c, an ENU heading (0 = towards +x east,
+        counter-clockwise) [rad] (read in degrees).
+    speed_std : float
+        Stationary std of the speed's variation [m/s].
+    direction_std : float
+        Stationary std of the direction's variation [rad] (read in degrees).
+    time_constant : float
+        1/mu of both processes [s].
+    seed : int
+        The seed of the variation.
+    """
+
     speed: float = 0.0              # mean speed [m/s]; 0 with no variation: no current at all
     direction: float = 0.0          # mean direction it flows towards, ENU heading [rad]
     speed_std: float = 0.0          # stationary std of the speed's variation [m/s]
@@ -35,6 +54,17 @@ class CurrentParameters:
 
     @classmethod
     def from_section(cls, section: Section):
+        """Read `plant.current.*` (speed_mps, speed_std_mps [m/s]; direction_deg, direction_std_deg: to rad).
+
+        Parameters
+        ----------
+        section : Section
+            The `plant.current` section of a parameter file.
+
+        Returns
+        -------
+        CurrentParameters
+        """
         params = cls(speed=section.number("speed_mps"), direction=math.radians(section.number("direction_deg")),
                      speed_std=section.number("speed_std_mps"),
                      direction_std=math.radians(section.number("direction_std_deg")),
@@ -49,7 +79,15 @@ class CurrentParameters:
 
 
 class OceanCurrent:
-    """The current's velocity in NED [m/s], one value per control sample."""
+    """The current's velocity in NED [m/s], one value per control sample.
+
+    Parameters
+    ----------
+    params : CurrentParameters
+        Mean, variation and seed.
+    sample_time : float
+        Ts [s]: the processes advance by a = exp(-Ts / time_constant) per sample.
+    """
 
     def __init__(self, params: CurrentParameters, sample_time):
         self.params = params
@@ -58,7 +96,13 @@ class OceanCurrent:
         self._deviation = np.zeros(2)           # speed [m/s], direction [rad] about their means
 
     def step(self):
-        """The current over the coming sample (NED, 3 components, vertical 0); advances one sample."""
+        """The current over the coming sample (NED, 3 components, vertical 0); advances one sample.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            v_c, NED [m/s]: speed max(0, V_c + its deviation) towards alpha_c + its deviation.
+        """
         speed = max(0.0, self.params.speed + self._deviation[0])
         direction = self.params.direction + self._deviation[1]
         stds = np.array([self.params.speed_std, self.params.direction_std])

@@ -25,7 +25,23 @@ from auv_msgs_py.core.vehicle import VehicleParameters
 
 @dataclass(frozen=True)
 class ModelError:
-    """Scale factors [-] and offsets (FRD [m], [N]) applied to the plant's vehicle parameters."""
+    """Scale factors [-] and offsets (FRD [m], [N]) applied to the plant's vehicle parameters.
+
+    Attributes
+    ----------
+    mass_scale : float
+        Scale on m and with it the weight W = m g [-].
+    inertia_scale : tuple of 3 float
+        Scales on Ixx, Iyy, Izz, about the point `vehicle.inertia_about` names [-].
+    added_mass_scale : float
+        Scale on every added-mass derivative [-].
+    damping_scale : float
+        Scale on every quadratic-damping derivative [-].
+    center_of_gravity_offset, center_of_buoyancy_offset : tuple of 3 float
+        Offsets of r_g and r_b, FRD [m].
+    buoyancy_offset : float
+        B + offset [N]: moves the weight-buoyancy difference W - B.
+    """
 
     mass_scale: float = 1.0             # m and with it the weight W = m g
     inertia_scale: tuple = (1.0, 1.0, 1.0)
@@ -37,6 +53,17 @@ class ModelError:
 
     @classmethod
     def from_section(cls, section: Section):
+        """Read `plant.model_error.*` (scales [-], centre offsets in m, buoyancy_offset_n [N]).
+
+        Parameters
+        ----------
+        section : Section
+            The `plant.model_error` section of a parameter file.
+
+        Returns
+        -------
+        ModelError
+        """
         error = cls(mass_scale=section.number("mass_scale"),
                     inertia_scale=tuple(section.vector("inertia_scale")),
                     added_mass_scale=section.number("added_mass_scale"),
@@ -52,7 +79,19 @@ class ModelError:
         return self == ModelError()
 
     def apply(self, nominal: VehicleParameters):
-        """The plant's parameters: the nominal ones, scaled and offset (the nominal object when neutral)."""
+        """The plant's parameters: the nominal ones, scaled and offset (the nominal object when neutral).
+
+        Parameters
+        ----------
+        nominal : VehicleParameters
+            The controller's vehicle.
+
+        Returns
+        -------
+        VehicleParameters
+            weight W s_m [N], buoyancy B + offset [N], inertias times their scales [kg m^2], r_g and r_b
+            plus their offsets, FRD [m], and every damping and added-mass derivative times its scale.
+        """
         if self.neutral:
             return nominal
         return replace(

@@ -1,11 +1,13 @@
 """Navigation errors: the odometry the controllers receive is not the plant's true state.
 
 `sensors.odometry.*` adds, per sample and seeded (a stream of its own, apart from the waves):
+
   * white noise on position, attitude, linear and angular velocity;
   * a slowly varying bias on position and attitude: a first-order Gauss-Markov process
     b_{k+1} = a b_k + sqrt(1 - a^2) sigma_b w_k, a = exp(-Ts / T_b), stationary std sigma_b
     (Fossen 2021, Ch. 13, sensor models);
   * a delay: the measurement handed over at sample k is the one taken at sample k - d.
+
 Standard deviations are given per axis of the odometry message's frames (position in map,
 ENU; attitude as roll, pitch, yaw; velocities in base_link, FLU) and mapped here onto the
 dynamics' NED/FRD axes (a permutation: a standard deviation has no sign). The metrics are
@@ -28,6 +30,30 @@ _ENU_TO_NED_ORDER = [1, 0, 2]
 
 @dataclass(frozen=True)
 class OdometryErrors:
+    """`sensors.odometry.*`: noise, bias and delay, per axis of the odometry message's frames.
+
+    Attributes
+    ----------
+    position_noise : tuple of 3 float
+        White-noise std on x y z, map ENU [m].
+    attitude_noise : tuple of 3 float
+        White-noise std on roll, pitch, yaw [rad] (read in degrees).
+    linear_velocity_noise : tuple of 3 float
+        White-noise std on the linear velocity, base_link FLU [m/s].
+    angular_velocity_noise : tuple of 3 float
+        White-noise std on the angular velocity, base_link FLU [rad/s] (read in deg/s).
+    position_bias : tuple of 3 float
+        Stationary std of the position bias, map ENU [m].
+    attitude_bias : tuple of 3 float
+        Stationary std of the roll, pitch, yaw bias [rad] (read in degrees).
+    bias_time_constant : float
+        T_b of the bias [s].
+    delay_samples : int
+        d, how late the measurement is handed over [samples].
+    seed : int
+        The seed of the navigation errors.
+    """
+
     position_noise: tuple = (0.0,) * 3          # std, map ENU [m]
     attitude_noise: tuple = (0.0,) * 3          # std, roll pitch yaw [rad]
     linear_velocity_noise: tuple = (0.0,) * 3   # std, base_link FLU [m/s]
@@ -40,6 +66,17 @@ class OdometryErrors:
 
     @classmethod
     def from_section(cls, section: Section):
+        """Read `sensors.odometry.*` (stds in m, m/s, deg and deg/s: the angles converted to rad).
+
+        Parameters
+        ----------
+        section : Section
+            The `sensors.odometry` section of a parameter file.
+
+        Returns
+        -------
+        OdometryErrors
+        """
         params = cls(
             position_noise=tuple(section.vector("position_noise_std_m")),
             attitude_noise=tuple(math.radians(v) for v in section.vector("attitude_noise_std_deg")),
@@ -60,7 +97,15 @@ class OdometryErrors:
                                        self.angular_velocity_noise, self.position_bias, self.attitude_bias))
 
     def noise_std_ned(self):
-        """(eta std (6,), nu std (6,)) on the dynamics' axes: NED position, angles, FRD velocities."""
+        """(eta std (6,), nu std (6,)) on the dynamics' axes: NED position, angles, FRD velocities.
+
+        Returns
+        -------
+        eta_std : ndarray, shape (6,)
+            White-noise std on eta: NED position [m] (ENU's x and y swapped), roll pitch yaw [rad].
+        nu_std : ndarray, shape (6,)
+            White-noise std on nu, FRD [m/s, rad/s] (FLU's, a std having no sign).
+        """
         position = np.asarray(self.position_noise)[_ENU_TO_NED_ORDER]
         return (np.concatenate([position, self.attitude_noise]),
                 np.concatenate([self.linear_velocity_noise, self.angular_velocity_noise]))
@@ -68,18 +113,40 @@ class OdometryErrors:
     def variances_enu_flu(self):
         """(pose (6,), twist (6,)) variances in the odometry message's axes: position in map (ENU)
         and roll, pitch, yaw [m^2, rad^2]; linear and angular velocity in base_link (FLU). The
-        position and attitude variances hold the noise and the bias's stationary variance."""
+        position and attitude variances hold the noise and the bias's stationary variance.
+
+        Returns
+        -------
+        pose : ndarray, shape (6,)
+            Variances of x y z in map ENU [m^2] and of roll, pitch, yaw [rad^2], noise plus bias.
+        twist : ndarray, shape (6,)
+            Variances of the linear and angular velocity in base_link FLU [m^2/s^2, rad^2/s^2].
+        """
         pose = np.concatenate([np.square(self.position_noise) + np.square(self.position_bias),
                                np.square(self.attitude_noise) + np.square(self.attitude_bias)])
         return pose, np.square(np.concatenate([self.linear_velocity_noise, self.angular_velocity_noise]))
 
     def bias_std_ned(self):
-        """Stationary std of the bias on eta (6,), NED position and angles."""
+        """Stationary std of the bias on eta (6,), NED position and angles.
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            NED position [m] (ENU's x and y swapped) and roll pitch yaw [rad].
+        """
         return np.concatenate([np.asarray(self.position_bias)[_ENU_TO_NED_ORDER], self.attitude_bias])
 
 
 class OdometrySensor:
-    """Turns each true (eta NED, nu FRD) into the measured one, sample by sample."""
+    """Turns each true (eta NED, nu FRD) into the measured one, sample by sample.
+
+    Parameters
+    ----------
+    params : OdometryErrors
+        Noise, bias, delay and seed.
+    sample_time : float
+        Ts [s]: the bias advances by a = exp(-Ts / T_b) per sample.
+    """
 
     def __init__(self, params: OdometryErrors, sample_time):
         self.params = params
@@ -92,7 +159,26 @@ class OdometrySensor:
         self._attitude_errors = any(params.attitude_noise) or any(params.attitude_bias)
 
     def measure(self, eta, nu):
-        """The measurement handed over at this sample (each call advances one sample)."""
+        """The measurement handed over at this sample (each call advances one sample).
+
+        With `ideal` errors, the true eta and nu themselves. With a delay d, the measurement taken d
+        samples ago; until d samples have gone by, the first one.
+
+        Parameters
+        ----------
+        eta : ndarray, shape (6,)
+            True pose, NED position [m] and ZYX angles [rad].
+        nu : ndarray, shape (6,)
+            True body velocity, FRD [m/s, rad/s].
+
+        Returns
+        -------
+        eta : ndarray, shape (6,)
+            Measured pose, NED [m] and ZYX [rad] (angles wrapped to [-pi, pi) when attitude noise or
+            bias is on).
+        nu : ndarray, shape (6,)
+            Measured body velocity, FRD [m/s, rad/s].
+        """
         if self.params.ideal:
             return eta, nu
         noisy_eta = eta + self._bias + self._rng.normal(0.0, 1.0, 6) * self._eta_std

@@ -1,7 +1,9 @@
 """Ocean-wave disturbance of the paper (eqs. (4)-(5)): a second-order wave filter plus a bias.
 
-Per axis i in X, Y, Z of the body frame:
+Per axis i in X, Y, Z of the body frame::
+
     z1' = z2,  z2' = -w0^2 z1 - 2 xi w0 z2 + Kw w_i,   tau_w_i = z2 + d_i,
+
 w_i zero-mean white noise held over each sample, d_i a Wiener process saturated to
 [-bias_limit, bias_limit]. The filter is discretised exactly (zero-order hold), so
 the realisation depends on the seed and the sample time only, not on the plant's
@@ -19,6 +21,31 @@ from auv_msgs_py.core.params import Section
 
 @dataclass(frozen=True)
 class WaveParameters:
+    """`waves.*`: the wave filter of eqs. (4)-(5), its noise and the bias.
+
+    Attributes
+    ----------
+    enabled : bool
+        Apply the wave disturbance.
+    seed : int
+        The seed of the wave realisation.
+    shared_axes : bool
+        One realisation on X, Y and Z (the paper: tau_w_X = tau_w_Y = tau_w_Z), or one per axis.
+    damping_ratio : float
+        xi [-].
+    peak_frequency : float
+        w0 [rad/s].
+    gain : float
+        Kw (the schema's unit: N).
+    noise_std : float
+        Standard deviation of w_i (the schema's unit: -).
+    bias_limit : float
+        The bound on abs(d_i) [N].
+    bias_rate_std : float
+        Intensity of the Wiener bias: its increment over Ts has std bias_rate_std sqrt(Ts) [N/sqrt(s)];
+        the paper gives no value.
+    """
+
     enabled: bool = True
     seed: int = 1
     shared_axes: bool = True       # the paper: tau_w_X = tau_w_Y = tau_w_Z
@@ -31,6 +58,17 @@ class WaveParameters:
 
     @classmethod
     def from_section(cls, section: Section):
+        """Read `waves.*` (peak_frequency_radps [rad/s], bias_limit_n [N], bias_rate_std_n_per_sqrt_s, ...).
+
+        Parameters
+        ----------
+        section : Section
+            The `waves` section of a parameter file.
+
+        Returns
+        -------
+        WaveParameters
+        """
         params = cls(
             enabled=section.flag("enabled"),
             seed=section.integer("seed"),
@@ -47,7 +85,15 @@ class WaveParameters:
 
 
 class WaveDisturbance:
-    """Seeded wave force [X Y Z 0 0 0] in the body frame, one value per control sample."""
+    """Seeded wave force [X Y Z 0 0 0] in the body frame, one value per control sample.
+
+    Parameters
+    ----------
+    params : WaveParameters
+        The filter, the noise and the seed.
+    sample_time : float
+        Ts, the sample over which w_i and the force are held [s].
+    """
 
     def __init__(self, params: WaveParameters, sample_time):
         self.params = params
