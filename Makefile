@@ -15,7 +15,7 @@ CONSTRAINTS := $(if $(and $(LOCK),$(filter $(LOCK_PYTHON),$(PYTHON_VERSION))),-c
 # DDS over shared memory only: no packet leaves this process tree.
 export FASTDDS_BUILTIN_TRANSPORTS := SHM
 
-.PHONY: setup lock run test study bench campaign-bench clean
+.PHONY: setup lock run test docs reference study bench campaign-bench clean
 
 setup: $(STAMP)
 
@@ -24,22 +24,36 @@ $(STAMP): pyproject.toml $(LOCK)
 	$(BIN)/pip install --quiet --upgrade pip
 	@$(if $(CONSTRAINTS),echo "Installing the locked environment ($(LOCK), Python $(LOCK_PYTHON))",\
 	    echo "Installing without the lock: Python $(PYTHON_VERSION), the lock is for $(LOCK_PYTHON)$(if $(LOCK),, (LOCK= given))")
-	$(BIN)/pip install --quiet $(CONSTRAINTS) -e '.[test]'
+	$(BIN)/pip install --quiet $(CONSTRAINTS) -e '.[test,docs]'
 	touch $@
 
-# Resolve the newest versions pyproject.toml allows (every extra) into the lock; then `make setup`.
+# Resolve pyproject.toml (every extra) into the lock, keeping the pins it has (`make lock UPGRADE=1`:
+# the newest versions it allows); then `make setup`.
+UPGRADE ?=
 lock: $(STAMP)
 	$(BIN)/pip install --quiet 'pip-tools>=7.4'
-	$(BIN)/pip-compile --quiet --upgrade --extra test --extra bench --strip-extras --allow-unsafe \
+	$(BIN)/pip-compile --quiet $(if $(UPGRADE),--upgrade) --extra test --extra bench --extra docs --strip-extras --allow-unsafe \
 	    --no-emit-index-url --no-emit-find-links -o requirements-lock.txt pyproject.toml
 
 run: $(STAMP)
 	$(BIN)/auv-sil run --preset paper --seed $(SEED)
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks docs
 	$(BIN)/lint-imports
 	$(BIN)/python -m pytest
+	$(MAKE) docs
+
+# The documentation site, offline and strict: the generated reference must be current, and any
+# warning (a broken link or anchor, a missing image, a bad docstring) fails the build.
+docs: $(STAMP)
+	$(BIN)/python docs/generate_reference.py --check
+	$(BIN)/python -m sphinx -W --keep-going -q -b html docs docs/_build/html
+	@echo "docs: docs/_build/html/index.html"
+
+# Rewrite the generated reference pages after a change to the schema, the CLI, topics or outcomes.
+reference: $(STAMP)
+	$(BIN)/python docs/generate_reference.py
 
 study: $(STAMP)
 	$(BIN)/auv-sil study --seeds 20 --out study
@@ -52,4 +66,4 @@ campaign-bench: $(STAMP)
 	$(BIN)/auv-sil bench --campaign --runs 24 --json campaign-bench.json
 
 clean:
-	rm -rf $(VENV) build install log .pytest_cache .hypothesis
+	rm -rf $(VENV) build install log .pytest_cache .hypothesis docs/_build

@@ -47,7 +47,7 @@ from auv_msgs_py.ros.conversions import (
 from auv_msgs_py.ros.markers import mission_markers
 from auv_msgs_py.ros.node_support import OK, Diagnostics, StampGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
-from auv_msgs_py.ros.qos import INPUT_QOS, LATCHED_QOS, STREAM_QOS
+from auv_msgs_py.ros.qos import INPUT_QOS, LATCHED_QOS, WRITER_QOS
 from auv_msgs_py.ros.topics import MARKERS, MISSION_STATUS, ODOM, REFERENCE, WAYPOINTS
 from auv_msgs_py.ros.wire import read_odometry, reference_data
 
@@ -81,10 +81,10 @@ class GuidanceNode(Node):
             self._mission = progress.mission        # the configured one, or the replacement being flown
         self._guidance = LosGuidance(params, self._mission.positions_ned())
 
-        self._reference = self.create_publisher(PoseStamped, REFERENCE, STREAM_QOS)
-        self._waypoints = self.create_publisher(Path, WAYPOINTS, LATCHED_QOS)
-        self._status = self.create_publisher(DiagnosticStatus, MISSION_STATUS, STREAM_QOS)
-        self._markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
+        self._reference = self.create_publisher(PoseStamped, REFERENCE, WRITER_QOS[REFERENCE])
+        self._waypoints = self.create_publisher(Path, WAYPOINTS, WRITER_QOS[WAYPOINTS])
+        self._status = self.create_publisher(DiagnosticStatus, MISSION_STATUS, WRITER_QOS[MISSION_STATUS])
+        self._markers = self.create_publisher(MarkerArray, MARKERS, WRITER_QOS[MARKERS])
         self._first_pose = None         # the mission's first odometry (NED), where its first leg starts
         self._reached_at = []           # stamp at which each reached waypoint was reached
         self._law_state = None          # the newest sample's LawState (ilos, alos)

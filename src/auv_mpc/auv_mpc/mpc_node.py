@@ -23,7 +23,7 @@ from auv_msgs_py.core.vehicle import Vehicle, VehicleParameters
 from auv_msgs_py.ros.conversions import REFERENCE_KEY, REFERENCE_STAMP_KEY, BadMessage, reference_text, sample_ns
 from auv_msgs_py.ros.node_support import ERROR, OK, WARN, Diagnostics, StampGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
-from auv_msgs_py.ros.qos import COMMAND_QOS, INPUT_QOS, STREAM_QOS
+from auv_msgs_py.ros.qos import INPUT_QOS, WRITER_QOS
 from auv_msgs_py.ros.topics import DISTURBANCE_ESTIMATE, ODOM, REFERENCE, WRENCH_CMD
 from auv_msgs_py.ros.wire import read_odometry, read_reference, wrench_data
 
@@ -48,8 +48,8 @@ class MpcNode(Node):
             raise ConfigError("controller.oracle: true needs the plant's model error and the true current, which "
                               "the plain loop (auv-sil simulate) hands the controller; a node has neither")
         self._mpc = choice.build(vehicle, params)
-        self._wrench = self.create_publisher(WrenchStamped, WRENCH_CMD, COMMAND_QOS)
-        self._estimate = (self.create_publisher(WrenchStamped, DISTURBANCE_ESTIMATE, STREAM_QOS)
+        self._wrench = self.create_publisher(WrenchStamped, WRENCH_CMD, WRITER_QOS[WRENCH_CMD])
+        self._estimate = (self.create_publisher(WrenchStamped, DISTURBANCE_ESTIMATE, WRITER_QOS[DISTURBANCE_ESTIMATE])
                           if choice.observer.enabled else None)
         self._sample_ns = sample_ns(1, sample_time)
         self._diagnostics = Diagnostics(self)

@@ -38,7 +38,7 @@ from auv_msgs_py.ros.conversions import BadMessage, sample_ns
 from auv_msgs_py.ros.markers import PathTrail
 from auv_msgs_py.ros.node_support import OK, Diagnostics, run_node
 from auv_msgs_py.ros.parameters import declare_sections
-from auv_msgs_py.ros.qos import INPUT_QOS, LATCHED_QOS, STREAM_QOS
+from auv_msgs_py.ros.qos import INPUT_QOS, WRITER_QOS
 from auv_msgs_py.ros.topics import (
     CLOCK,
     CURRENT,
@@ -80,20 +80,20 @@ class PlantNode(Node):
         self._waves = WaveDisturbance(waves, self._sample_time)
         self._current = None if setup.current.still else OceanCurrent(setup.current, self._sample_time)
 
-        self._odom = self.create_publisher(Odometry, ODOM, STREAM_QOS)
+        self._odom = self.create_publisher(Odometry, ODOM, WRITER_QOS[ODOM])
         # Navigation errors (sensors.odometry.*): /auv/odom then carries what the controllers get,
         # with its covariance, and the true state goes to /auv/ground_truth for the run's log.
         self._sensor, self._measured = None, None
         if not odometry_errors.ideal:
             self._sensor = OdometrySensor(odometry_errors, self._sample_time)
             self._variances = odometry_errors.variances_enu_flu()
-            self._truth = self.create_publisher(Odometry, GROUND_TRUTH, STREAM_QOS)
-        self._clock = self.create_publisher(ClockMsg, CLOCK, STREAM_QOS)
-        self._applied = self.create_publisher(WrenchStamped, WRENCH_APPLIED, STREAM_QOS)
-        self._disturbance = self.create_publisher(WrenchStamped, DISTURBANCE, STREAM_QOS)
-        self._path = self.create_publisher(Path, PATH_FLOWN, LATCHED_QOS)
+            self._truth = self.create_publisher(Odometry, GROUND_TRUTH, WRITER_QOS[GROUND_TRUTH])
+        self._clock = self.create_publisher(ClockMsg, CLOCK, WRITER_QOS[CLOCK])
+        self._applied = self.create_publisher(WrenchStamped, WRENCH_APPLIED, WRITER_QOS[WRENCH_APPLIED])
+        self._disturbance = self.create_publisher(WrenchStamped, DISTURBANCE, WRITER_QOS[DISTURBANCE])
+        self._path = self.create_publisher(Path, PATH_FLOWN, WRITER_QOS[PATH_FLOWN])
         self._current_out = None if self._current is None else self.create_publisher(TwistStamped, CURRENT,
-                                                                                      STREAM_QOS)
+                                                                                      WRITER_QOS[CURRENT])
         self._trail = PathTrail(every=round(1.0 / self._sample_time))      # one pose per second of sim time
         self._diagnostics = Diagnostics(self)
         self._alive_writers = None      # alive writers on /auv/wrench_cmd, once DDS has said

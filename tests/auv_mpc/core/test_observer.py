@@ -67,7 +67,7 @@ def test_an_input_paired_with_the_wrong_sample_biases_the_estimate(vehicle):
 
 def test_with_the_odometry_two_samples_late_the_observer_that_knows_it_flies():
     """The delay the observer is told (-1: the odometry's own) keeps the loop stable; paired with
-    the newest input instead, the MPC with its observer capsized at 2 samples (README)."""
+    the newest input instead, the MPC with its observer capsized at 2 samples (docs/robustness.md)."""
     over = {"mpc": {"solver": "daqp"}, "sensors": {"odometry": {"delay_samples": 2}},
             "plant": {"model_error": {"damping_scale": 0.8}}, "controller": {"observer": {"enabled": True}}}
     scenario = load_scenario("tuned", over)

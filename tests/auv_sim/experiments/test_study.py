@@ -96,7 +96,7 @@ def test_set_reaches_every_configuration_and_its_row(tmp_path, capsys):
     assert all(variant["mpc.solver"] == "daqp" for variant in spec.variants.values())
     out = tmp_path / "daqp"
     assert main(["study", "--seeds", "1", "--t-max", "20", "--set", "mpc.solver=daqp", "--out", str(out)]) == 0
-    assert "mpc.solver = daqp" in (out / "summary.md").read_text().splitlines()[0]
+    assert "mpc.solver = daqp" in (out / "summary.md").read_text().splitlines()[2]
     row = next(r for r in csv.DictReader(open(out / "study.csv")) if r["configuration"] == "tuned-L/6")
     scenario = load_scenario("tuned", {"guidance": {"circle_of_acceptance_m": 0.5}, "mpc": {"solver": "daqp"},
                                        "waves": {"seed": 1}, "simulation": {"t_max_s": 20.0}})

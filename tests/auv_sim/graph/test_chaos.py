@@ -332,7 +332,7 @@ odoms = [odometry(setattr_("pose.pose.position.x", math.nan)), odometry(setattr_
          odometry(lambda m: None, stamp=10**6 * 10**9),          # plausible, from the future
          odometry(lambda m: None, stamp=-10**9)]                 # plausible, from before the run: always the past
 # (A plausible odometry stamped with the current sample cannot be refused: rclpy gives no publisher
-# GID (README, Bad messages). Stamped 0 it raced the plant's first state and, now and then, won.)
+# GID (docs/graph.md, bad messages). Stamped 0 it raced the plant's first state and, now and then, won.)
 references = [reference_(setattr_("pose.position.x", math.nan)), reference_(setattr_("pose.position.y", 1e30)),
               reference_(setattr_("header.frame_id", "odom")),
               reference_(lambda m: [setattr(m.pose.orientation, a, 0.0) for a in "xyzw"])]

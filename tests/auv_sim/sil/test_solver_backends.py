@@ -124,7 +124,7 @@ def test_daqp_backend_completes_the_paper_mission(daqp_run, paper_run, paper_sce
     assert set(log.status) == {"optimal"}                 # no restart, no fallback
     assert np.all(np.abs(np.array(log.tau)) <= paper_scenario.input_bound)
     # The same mission flown with the exact plan: OSQP's 5e-4 tolerance changes the path by
-    # centimetres, not the outcome (the README's tolerance check: every metric within 1 %).
+    # centimetres, not the outcome (the tolerance check in docs/benchmarks.md: every metric within 1 %).
     _, osqp_metrics = paper_run
     assert metrics["time_to_destination_s"] == pytest.approx(osqp_metrics["time_to_destination_s"], rel=0.01)
     assert metrics["cross_track_rms_m"] == pytest.approx(osqp_metrics["cross_track_rms_m"], rel=0.03)

@@ -1,7 +1,7 @@
 # Naminow-D (L = 3.0 m), as published by the paper's authors with their simulation
 # code; SI units. Body-frame vectors are FRD about the body origin; hydrodynamic
-# derivatives carry Fossen's signs (see DESIGN section 4 and the README's list of
-# differences from the authors' code).
+# derivatives carry Fossen's signs (see DESIGN section 4 and the list of differences
+# from the authors' code in docs/differences.md).
 # A ROS 2 parameter file: `--ros-args --params-file config/vehicle.yaml`.
 /**:
   ros__parameters:
@@ -27,7 +27,7 @@
         Nvv: -27.4
         Nrr: -4127.0
         Kpp: -0.63
-      # The authors' simulation, not physics (README "Where the paper's figures come from"):
+      # The authors' simulation, not physics (docs/authors-loop.md):
       added_mass_sign: fossen          # authors_code: M_A = +[X_udot ...] (M indefinite)
       heave_restoring: fossen          # authors_code: sin(phi) in the heave restoring force
       roll_damping: fossen             # authors_code: K_pp |q| p

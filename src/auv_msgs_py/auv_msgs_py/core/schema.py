@@ -1,10 +1,13 @@
 """Every parameter of the project, declared once: its type, unit, allowed range and meaning.
 
-Both consumers are derived from this table, so that they cannot disagree:
-  * the cores' validation (`auv_msgs_py.core.params.Section` checks each value it reads
-    against its declaration: the plain loop, the nodes after declaring, a parameter file);
-  * the ROS parameter descriptors of the nodes (`auv_msgs_py.ros.parameters`: type,
-    description with unit and range, `floating_point_range` / `integer_range`).
+Its consumers are derived from this table, so that they cannot disagree:
+
+* the cores' validation (`auv_msgs_py.core.params.Section` checks each value it reads
+  against its declaration: the plain loop, the nodes after declaring, a parameter file);
+* the ROS parameter descriptors of the nodes (`auv_msgs_py.ros.parameters`: type,
+  description with unit and range, `floating_point_range` / `integer_range`);
+* the documentation's parameter reference (docs/generate_reference.py).
+
 Ranges are inclusive, as ROS's are. A value outside its range is refused the same way
 everywhere: exit status 2 and a message naming the parameter, the value and the range.
 
@@ -76,8 +79,8 @@ PARAMETERS = {
     "sample_time_s": _number("control sample time Ts", "s", 1e-3, 10.0),
     "input_bound": _vector("|tau_i| bound per axis X Y Z K M N", "N, N m", 6, 1e-6, BIG),
     "vehicle.length_m": _number("vehicle length L", "m", 0.01, 100.0),
-    "vehicle.weight_n": _number("weight W", "N", 1e-3, BIG),
-    "vehicle.buoyancy_n": _number("buoyancy B", "N", 1e-3, BIG),
+    "vehicle.weight_n": _number("weight W = m g of the vehicle", "N", 1e-3, BIG),
+    "vehicle.buoyancy_n": _number("buoyancy B of the vehicle", "N", 1e-3, BIG),
     "vehicle.gravity_mps2": _number("gravitational acceleration g", "m/s^2", 0.1, 100.0),
     "vehicle.inertia_kgm2": _vector("inertia Ixx Iyy Izz about the point vehicle.inertia_about names", "kg m^2", 3,
                                     1e-6, BIG),

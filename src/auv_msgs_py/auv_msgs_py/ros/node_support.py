@@ -18,7 +18,7 @@ from rclpy.signals import SignalHandlerOptions
 from auv_msgs_py.core.params import ConfigError
 from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, HARDWARE_ID, BadMessage
 from auv_msgs_py.ros.parameters import default_parameters, describe, flatten
-from auv_msgs_py.ros.qos import STREAM_QOS
+from auv_msgs_py.ros.qos import WRITER_QOS
 from auv_msgs_py.ros.topics import DIAGNOSTICS
 from auv_msgs_py.ros.wire import diagnostic_array_data
 
@@ -38,7 +38,7 @@ class Diagnostics:
     def __init__(self, node):
         self._node = node
         self._name = node.get_fully_qualified_name()
-        self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
+        self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS, WRITER_QOS[DIAGNOSTICS])
         self.dropped = {}               # topic -> count
         self.dropped_by_reason = {}     # (topic, reason) -> count
         self._first_drop = None         # this node's time (ns) at its first drop
@@ -171,7 +171,7 @@ def spin_until(node, stop, done=lambda: False, timeout=None):
     """Spin `node` until a stop request, done() or `timeout` seconds; True if done() came true.
 
     On rclpy's C++ events executor, as the launcher's graph: a node process then spends about
-    a third less CPU per sample than on SingleThreadedExecutor (the README's benchmarks). Its
+    a third less CPU per sample than on SingleThreadedExecutor (docs/benchmarks.md). Its
     timers here all run on the steady clock, which it supports; a stop request (a Python signal
     handler's flag) is seen when spin_once returns, within its 0.5 s timeout.
     """

@@ -24,6 +24,8 @@ a (re)started guidance must get the newest mission, never replay older ones.
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
+from auv_msgs_py.ros import topics
+
 # Samples a writer or reader of the data flow keeps for a reader that falls behind.
 STREAM_DEPTH = 5000
 # The MPC's writer asserts liveliness this often at least (DDS does it for a live participant):
@@ -57,3 +59,13 @@ RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
 RECORD_LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                                 reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+# The profile each topic's one writer offers: the nodes create their publishers with it, and the
+# documentation's topic reference is generated from it.
+WRITER_QOS = {
+    topics.ODOM: STREAM_QOS, topics.GROUND_TRUTH: STREAM_QOS, topics.CLOCK: STREAM_QOS,
+    topics.WRENCH_APPLIED: STREAM_QOS, topics.DISTURBANCE: STREAM_QOS, topics.CURRENT: STREAM_QOS,
+    topics.PATH_FLOWN: LATCHED_QOS, topics.REFERENCE: STREAM_QOS, topics.MISSION_STATUS: STREAM_QOS,
+    topics.WAYPOINTS: LATCHED_QOS, topics.MARKERS: LATCHED_QOS, topics.WRENCH_CMD: COMMAND_QOS,
+    topics.DISTURBANCE_ESTIMATE: STREAM_QOS, topics.DIAGNOSTICS: STREAM_QOS,
+}

@@ -33,6 +33,27 @@ TOPIC_TYPES = {ODOM: Odometry, REFERENCE: PoseStamped, WRENCH_CMD: WrenchStamped
                DISTURBANCE: WrenchStamped, WAYPOINTS: Path, MISSION_STATUS: DiagnosticStatus,
                DIAGNOSTICS: DiagnosticArray, CLOCK: Clock, MARKERS: MarkerArray, PATH_FLOWN: Path,
                CURRENT: TwistStamped, GROUND_TRUTH: Odometry, DISTURBANCE_ESTIMATE: WrenchStamped}
+# What each topic carries, who publishes it and in which frame (auv_msgs_py.core.frames): the
+# documentation's topic reference is generated from this table and the two above.
+TOPIC_DESCRIPTIONS = {
+    ODOM: "plant: the state the controllers get (map ENU pose, base_link FLU twist), with the navigation "
+          "errors of sensors.odometry.* and a covariance that matches them",
+    REFERENCE: "guidance: the 6-D LOS reference pose in map (position and roll, pitch, yaw references)",
+    WRENCH_CMD: "MPC (or PID): the generalised force tau it computed, base_link FLU",
+    WRENCH_APPLIED: "plant: the wrench it applied, after the actuator bound, lag or failure and the zero-wrench "
+                    "fallback, base_link FLU",
+    DISTURBANCE: "plant: the wave force it applied, base_link FLU",
+    WAYPOINTS: "guidance: the mission, waypoints in map; a Path published to it replaces the mission",
+    MISSION_STATUS: "guidance: the active waypoint, the distance to go, waypoints reached, complete or not",
+    DIAGNOSTICS: "every node: its health, and one ERROR status per fault event",
+    CLOCK: "plant: the sim time every node runs on (use_sim_time)",
+    MARKERS: "guidance: the mission drawn for a 3-D panel (waypoints, spheres of acceptance, legs)",
+    PATH_FLOWN: "plant: the path flown so far, one pose per second of sim time",
+    CURRENT: "plant: the ocean current it applies, map ENU (published only when there is one)",
+    GROUND_TRUTH: "plant: the true state, when /auv/odom carries navigation errors (for the run's log)",
+    DISTURBANCE_ESTIMATE: "MPC (or PID): the disturbance observer's estimate d_hat, base_link FLU (only with "
+                          "controller.observer.enabled)",
+}
 # State that a late joiner must still get (transient-local): the mission, its progress, its picture.
 LATCHED_TOPICS = frozenset({WAYPOINTS, MISSION_STATUS, MARKERS, PATH_FLOWN})
 

@@ -4,7 +4,7 @@ Why: in a node process, the Python message objects cost more than the work they 
 Odometry taken as an object is built field by field by rclpy's generated code, about 80 us of
 CPU per take beyond a raw one, and each message published costs its construction and its
 conversion back to C, 60-100 us. Every sample passes about a dozen of them through the
-three nodes, one after the other (the README's benchmarks). So the nodes subscribe raw
+three nodes, one after the other (docs/benchmarks.md). So the nodes subscribe raw
 (`create_subscription(..., raw=True)` hands over the serialized bytes) and publish bytes
 (`Publisher.publish(bytes)`), through this module. On the wire nothing changes: the same
 types, the same bytes rclpy would write (tests/auv_msgs_py/ros/test_wire.py checks every

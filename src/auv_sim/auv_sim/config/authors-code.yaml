@@ -1,9 +1,9 @@
 # The authors' simulation (Jimoh & Yue's public MATLAB code, github.com/ijimoh200/MPC-for-6DoF-AUVs,
 # folder Chapter7, the conference version MM_MPC_Conf.m with Naminow_AUV.m and solver_RK.m): a
-# reproduction of how the paper's figures were made, NOT physics (README "Where the paper's figures
-# come from"). The paper preset with every value the code sets differently; each change names
+# reproduction of how the paper's figures were made, NOT physics (docs/authors-loop.md,
+# "Where the paper's figures come from"). The paper preset with every value the code sets differently; each change names
 # the code's statement. Velocity state bounds of the code (its xmax: |u| <= 1.5, |v|, |w| <= 1 m/s,
-# |theta| <= 2 pi/5) are not modelled: this MPC has no state constraints (README).
+# |theta| <= 2 pi/5) are not modelled: this MPC has no state constraints (docs/authors-loop.md).
 /**:
   ros__parameters:
     sample_time_s: 0.1                 # not in the paper; the authors' code
@@ -77,7 +77,7 @@
         integral_time_s: [0.0, 10.0, 10.0, 10.0, 10.0, 10.0]
       observer:                        # not in the paper: a disturbance observer (auv_mpc/core/observer.py), MPC or PID
         enabled: false
-        bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]   # 1/omega = Ts: README "Robustness"
+        bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]   # 1/omega = Ts: docs/robustness.md
         delay_samples: -1                # the odometry's latency: -1, sensors.odometry.delay_samples
       oracle: false                    # true: the controller knows the plant's model error and the current
     mpc:
@@ -86,7 +86,7 @@
       q: [5.0, 5.0, 5.0, 0.3, 0.1, 0.1]    # the code: Q = blkdiag(5, 5, 5, .3, .1, .1)
       r: [27.0, 27.0, 27.0, 27.0, 27.0, 36.0]   # the code: R = 0.9 blkdiag(30, 30, 30, 30, 30, 40)
       d_bar: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05]   # the code: d_upper = 0.05
-      eps_abs: 5.0e-4                  # OSQP tolerances: not in the paper (README, "Solver")
+      eps_abs: 5.0e-4                  # OSQP tolerances: not in the paper (docs/benchmarks.md)
       eps_rel: 5.0e-4
       max_iter: 4000
       polishing: true

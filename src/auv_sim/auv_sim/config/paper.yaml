@@ -6,7 +6,7 @@
     sample_time_s: 0.1                 # not in the paper; the authors' code
     input_bound: [2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0]   # |tau_i| <= 2000 (N, N m)
     plant:
-      integration_step_s: 0.0125       # RK4 step, from the convergence check (README)
+      integration_step_s: 0.0125       # RK4 step, from the convergence check (docs/replication.md)
       initial_position_m: [0.0, 0.0, 0.0]   # ENU map
       initial_yaw_deg: 0.0             # ENU map: facing +x
       model_error:                     # not in the paper: the plant's vehicle differs from the controller's
@@ -70,7 +70,7 @@
         integral_time_s: [0.0, 10.0, 10.0, 10.0, 10.0, 10.0]
       observer:                        # not in the paper: a disturbance observer (auv_mpc/core/observer.py), MPC or PID
         enabled: false
-        bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]   # 1/omega = Ts: README "Robustness"
+        bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]   # 1/omega = Ts: docs/robustness.md
         delay_samples: -1                # the odometry's latency: -1, sensors.odometry.delay_samples
       oracle: false                    # true: the controller knows the plant's model error and the current
     mpc:
@@ -79,7 +79,7 @@
       q: [5.0, 5.0, 5.0, 0.1, 0.1, 0.1]
       r: [18.0, 18.0, 18.0, 18.0, 18.0, 18.0]
       d_bar: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
-      eps_abs: 5.0e-4                  # OSQP tolerances: not in the paper (README, "Solver")
+      eps_abs: 5.0e-4                  # OSQP tolerances: not in the paper (docs/benchmarks.md)
       eps_rel: 5.0e-4
       max_iter: 4000
       polishing: true

@@ -1,6 +1,6 @@
 # The `tuned` preset: the paper's scenario, guidance law and MPC form, with two changes in the
 # MPC weights: angle errors weighted 1 instead of 0.1 (mpc.q) and R = 12 instead of 18 (mpc.r).
-# Chosen by the study (auv-sil study, README "Replicating the paper") so that the paper's
+# Chosen by the study (auv-sil study, docs/replication.md) so that the paper's
 # reported outcomes hold on all 20 wave seeds: every waypoint reached, max |roll| <= 12.5 deg,
 # surge on the legs 0.8 +- 0.1 m/s at rho_c = L/6, inputs within +-2000. The rest is paper.yaml.
 /**:
@@ -8,7 +8,7 @@
     sample_time_s: 0.1                 # not in the paper; the authors' code
     input_bound: [2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0]   # |tau_i| <= 2000 (N, N m)
     plant:
-      integration_step_s: 0.0125       # RK4 step, from the convergence check (README)
+      integration_step_s: 0.0125       # RK4 step, from the convergence check (docs/replication.md)
       initial_position_m: [0.0, 0.0, 0.0]   # ENU map
       initial_yaw_deg: 0.0             # ENU map: facing +x
       model_error:                     # not in the paper: the plant's vehicle differs from the controller's
@@ -72,7 +72,7 @@
         integral_time_s: [0.0, 10.0, 10.0, 10.0, 10.0, 10.0]
       observer:                        # not in the paper: a disturbance observer (auv_mpc/core/observer.py), MPC or PID
         enabled: false
-        bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]   # 1/omega = Ts: README "Robustness"
+        bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]   # 1/omega = Ts: docs/robustness.md
         delay_samples: -1                # the odometry's latency: -1, sensors.odometry.delay_samples
       oracle: false                    # true: the controller knows the plant's model error and the current
     mpc:
@@ -81,7 +81,7 @@
       q: [5.0, 5.0, 5.0, 1.0, 1.0, 1.0]    # paper: angles 0.1 (lightly damped heading and roll)
       r: [12.0, 12.0, 12.0, 12.0, 12.0, 12.0]   # paper: 18 (the wave bias then slows some seeds below 0.7 m/s)
       d_bar: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
-      eps_abs: 5.0e-4                  # OSQP tolerances: not in the paper (README, "Solver")
+      eps_abs: 5.0e-4                  # OSQP tolerances: not in the paper (docs/benchmarks.md)
       eps_rel: 5.0e-4
       max_iter: 4000
       polishing: true

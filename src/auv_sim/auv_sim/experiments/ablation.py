@@ -1,6 +1,6 @@
 """Where the paper's figures come from: the ablation of the authors' simulation, summarised.
 
-Reads the rows of the campaign `config/campaigns/authors-ablation.yaml` (README, "Where the
+Reads the rows of the campaign `config/campaigns/authors-ablation.yaml` (docs/authors-loop.md, "Where the
 paper's figures come from") and writes, for each configuration, the median [min, max] over
 the wave seeds of every figure the paper claims (Sec. 4: surge about 0.8 m/s at rho_c = L/6
 and 1 m/s at L/4 on the legs, roll mean 0.015 deg and max abs 12.5 deg, every waypoint,
@@ -79,7 +79,8 @@ def _cell(spread, digits):
 
 
 def summary_markdown(summary):
-    lines = ["Median [min, max] over the runs that did not blow up (state not finite, or mean surge above "
+    lines = ["# Ablation: the authors' loop, switch by switch", "",
+             "Median [min, max] over the runs that did not blow up (state not finite, or mean surge above "
              f"{SURGE_BLOWN_UP_MPS:g} m/s); counts out of the runs (20 wave seeds).",
              "The paper (Sec. 4): surge about 0.8 m/s at L/6 and 1 m/s at L/4, roll mean 0.015 deg and max abs "
              "12.5 deg, every waypoint, |tau| <= 2000.", "",

@@ -5,7 +5,7 @@ and each preset with d_bar = 0 (the nominal MPC) at L/6, every one on wave seeds
 by the campaign engine (Dask, one worker per core) into `<out>/rows/`, so a study that is
 run again does only what is missing and an interrupted one, restarted, completes with the
 same rows. Then `study.csv` (one row per run, the metrics as `auv-sil simulate` reports
-them), `summary.md` (the README's claims table), `summary.json` and the figures are made
+them), `summary.md` (the claims table of docs/replication.md), `summary.json` and the figures are made
 from those rows, next to the campaign's own report.md and summary of pass rates.
 """
 
@@ -141,7 +141,8 @@ def summary_markdown(summary, seeds, overrides=None):
     overrides = dict(overrides or {})
     waves = "waves on" if overrides.pop("waves.enabled", True) else "waves off"
     changed = "".join(f"; {key} = {yaml_value(value)}" for key, value in overrides.items())
-    lines = [f"Median [min, max] over {seeds} wave seeds; plain loop, {waves}{changed}.", "",
+    lines = ["# Study: the paper's claims over wave seeds", "",
+             f"Median [min, max] over {seeds} wave seeds; plain loop, {waves}{changed}.", "",
              "| configuration | all waypoints | surge on legs [m/s] | max abs roll [deg] | mean roll [deg] | "
              "cross-track RMS [m] | control effort [kN] | energy [Wh] | time to destination [s] | "
              "RMS abs tau on legs / at turns |",

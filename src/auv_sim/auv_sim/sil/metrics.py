@@ -8,20 +8,25 @@ from collections import Counter
 
 import numpy as np
 
-# Every kind of fault a run can meet, in the order the outcome lists them. A run that completes
-# with any of them counted is "complete with faults" (exit status 3), never a clean success.
-FAULT_KINDS = (
-    "command_timeouts",     # the plant applied the zero-wrench fallback (the MPC was gone)
-    "solver_fallbacks",     # the MPC returned its bounded hold-velocity input, not the QP's
-    "solver_restarts",      # a warm-started solve failed and a cold one was used
-    "dropped_messages",     # an input message refused (by topic and reason)
-    "foreign_publishers",   # odometry from a publisher other than the first one followed
-    "missing_samples",      # a sample without its odometry, reference, wrench or solver record
-    "node_exits",           # a node process ended during the run (node, status or signal)
-    "node_restarts",        # a node process respawned by the launcher
-    "recorder_errors",      # the recording stopped or could not be finalized
-    "plant_diverged",       # a non-finite or out-of-bounds plant state ended the run
-)
+# Every kind of fault a run can meet, in the order the outcome lists them, with what it counts and
+# who counts it (the documentation's outcome reference is generated from this table). A run that
+# completes with any of them counted is "complete with faults" (exit status 3), never a clean success.
+FAULT_KINDS = {
+    "command_timeouts": "the plant applied the zero wrench: the MPC was gone (no `mpc` publisher on "
+                        "/auv/wrench_cmd, or its DDS liveliness lost) for `sil.command_timeout_s`; never because "
+                        "it was slow (plant)",
+    "solver_fallbacks": "the MPC returned its bounded hold-velocity input instead of the QP's (MPC, plain loop)",
+    "solver_restarts": "a warm-started solve failed and a cold one was used (MPC, plain loop)",
+    "dropped_messages": "input messages refused (NaN/inf, beyond the declared bounds, wrong frame, zero "
+                        "quaternion, a Path too large), by topic and reason (every node)",
+    "foreign_publishers": "odometry publishers other than the one followed (guidance, MPC)",
+    "missing_samples": "samples k without odometry, reference, applied wrench, wave force or solver record, left "
+                       "out of the metrics (the run log)",
+    "node_exits": "a node process that ended during the run, with its exit status or signal (launcher)",
+    "node_restarts": "a node process respawned by the launcher (launcher)",
+    "recorder_errors": "the recording stopped (disk) or could not be finalized (recorder)",
+    "plant_diverged": "a non-finite or out-of-bounds plant state: the run ends at once (plant, plain loop)",
+}
 
 
 class Faults:

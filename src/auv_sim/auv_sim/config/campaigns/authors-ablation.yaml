@@ -1,4 +1,4 @@
-# Where the paper's figures come from (README, the section of that name): the paper preset on
+# Where the paper's figures come from (docs/authors-loop.md): the paper preset on
 # the physical loop, then the ingredients of the authors' simulation (github.com/ijimoh200/
 # MPC-for-6DoF-AUVs, Chapter7: MM_MPC_Conf.m, Naminow_AUV.m, solver_RK.m) added one at a time:
 #   2  the velocity overwrite (sil.velocity_feedback: commanded), plant integrated as in the

@@ -1,7 +1,7 @@
 # Is there a damping cliff? The tuned MPC flies plants whose every quadratic-damping derivative is
 # 0.7 to 1.3 times its model's, waves on, seeds 1-20 each, everything else nominal: without an
 # observer the MPC and the PID capsize below 0.9; with one (controller.observer) every run must
-# complete within the paper's 12.5 deg of roll (README "Robustness").
+# complete within the paper's 12.5 deg of roll (docs/robustness.md).
 # auv-sil campaign src/auv_sim/auv_sim/config/campaigns/damping-sweep.yaml --out campaigns/damping-sweep
 preset: tuned
 sampling: grid

@@ -4,14 +4,14 @@
 # plant and current (controller.oracle), which tells "no controller on this model could" from
 # "this controller did not". Each flies the same samples (common random numbers) of what a vehicle
 # meets: waves, a plant that differs from the controller's model, an ocean current, noisy and
-# late navigation, weaker thrusters, and other missions (README "Robustness").
+# late navigation, weaker thrusters, and other missions (docs/robustness.md).
 # auv-sil campaign src/auv_sim/auv_sim/config/campaigns/robustness.yaml --out campaigns/robustness
 # 512 samples per variant (Sobol' keeps its first samples as `runs` grows, and a power of two
 # keeps it balanced), 3584 runs.
 #
 # Every variant flies the physical vehicle (inertias about the CG, vehicle.inertia_about): the
 # model-error scales then act on I_c and a PD added mass, so no draw of the box gives an M that is
-# not positive definite or nearly singular (README "Robustness"). The MPCs solve on DAQP (exact,
+# not positive definite or nearly singular (docs/robustness.md). The MPCs solve on DAQP (exact,
 # and faster than OSQP here).
 preset: tuned
 runs: 512

@@ -1,4 +1,4 @@
-# The study of the paper's claims (auv-sil study, README "Replicating the paper") as a campaign:
+# The study of the paper's claims (auv-sil study, docs/replication.md) as a campaign:
 # presets {paper, tuned} x rho_c {L/6 = 0.5 m, L/4 = 0.75 m}, and each preset's nominal MPC
 # (d_bar = 0) at L/6, each on wave seeds 1..20 (a grid: every configuration flies every seed).
 # `auv-sil study --seeds N` replaces the seeds' range by 1..N; `--t-max S` sets t_max_s.
@@ -15,5 +15,5 @@ variants:
                       mpc.d_bar: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]}
 vary:
   waves.seed: {integers: [1, 20]}
-criteria:                    # the paper's reported outcomes (README claims table)
+criteria:                    # the paper's reported outcomes (docs/replication.md, the claims table)
   roll_max_abs_deg: {max: 12.5}
