@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 from auv_sim.cli import main
-from auv_sim.experiments.campaign.engine import run_campaign
+from auv_sim.experiments.campaign.engine import Terminated, _StopSignals, run_campaign
 from auv_sim.experiments.campaign.report import environments, write_report
 from auv_sim.experiments.campaign.runs import (
     ENVIRONMENT_COLUMNS,
@@ -204,6 +204,23 @@ def test_a_killed_campaign_resumes_without_flying_a_finished_run_twice(reference
     rows = after.rows()
     assert len(rows) == len({(r["variant"], r["sample"]) for r in rows}) == SAMPLES * len(VARIANTS)
     assert by_key(rows) == by_key(reference[1])
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+@pytest.mark.parametrize("signum, raised", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)])
+def test_a_stop_that_a_finalizer_swallowed_is_raised_after_the_batch(signum, raised):
+    """A signal whose exception lands in a __del__ (Python prints it and drops it) still stops the
+    campaign: its handler keeps it, and the loop raises it after the batch in hand (a Ctrl-C so lost
+    let a campaign in CI fly on to its end)."""
+    stop = _StopSignals()
+
+    class Finalized:
+        def __del__(self):
+            stop.handle(signum, None)
+
+    Finalized()                 # dropped at once: the handler's raise is swallowed by the finalizer
+    with pytest.raises(raised):
+        stop.check()
 
 
 @pytest.mark.parametrize("stop_signal, whole_group", [(signal.SIGINT, True), (signal.SIGTERM, False)],

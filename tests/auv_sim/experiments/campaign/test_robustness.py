@@ -1,12 +1,14 @@
-"""The shipped robustness campaign: its samples are the same wherever they are flown, a small
-version of it runs end to end (every variant, every kind of uncertainty drawn), and no draw of
-its box is a plant that cannot exist or that the integration step cannot fly."""
+"""The shipped robustness campaigns (robustness.yaml, and robustness-harsh.yaml's larger box): their
+samples are the same wherever they are flown, a small version of each runs end to end (every variant,
+every kind of uncertainty drawn), and no draw of a box is a plant that cannot exist or that the
+integration step cannot fly."""
 
 import copy
 import itertools
 import os
 
 import numpy as np
+import pytest
 import yaml
 
 from auv_msgs_py.core.params import Section, deep_merge, package_config
@@ -23,17 +25,20 @@ from auv_sim.sil.simulation import simulate
 from auv_sim.simulator.model_error import ModelError
 
 SPEC = package_config("auv_sim") / "campaigns" / "robustness.yaml"
+HARSH_SPEC = package_config("auv_sim") / "campaigns" / "robustness-harsh.yaml"
 # The smallest eigenvalue of M a draw may have [kg m^2]. The variants fly the inertias about the
 # CG, so M_RB > 0 and M_A >= 0 for every draw (auv_sim.simulator.model_error); the lightest mode is
 # then roll, decoupled with the CG on the x axis: s_I Ixx - s_A K_pdot >= 0.9 * 5.8 + 0.7 * 1.31
 # = 6.137 at the box's corner (7.11 nominal). Read about the origin, 45 of these 512 draws give an
 # indefinite M and 27 more a sway-yaw mode below 6 (40.8 nominal), 21 of which diverge within 10 s.
 SMALLEST_MASS_EIGENVALUE = 6.0
+# The harsher box's added mass goes down to 0.5 of the model's: 0.9 * 5.8 + 0.5 * 1.31 = 5.875.
+SMALLEST_MASS_EIGENVALUE_HARSH = 5.8
 MODEL_ERROR = "plant.model_error."
 
 
-def small_version(tmp_path, runs, t_max_s):
-    data = yaml.safe_load(SPEC.read_text())
+def small_version(tmp_path, runs, t_max_s, spec=SPEC):
+    data = yaml.safe_load(spec.read_text())
     data.update(runs=runs, t_max_s=t_max_s)
     path = tmp_path / "robustness-small.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))     # the order of `vary` is the order of dimensions
@@ -53,8 +58,9 @@ def test_a_sample_draws_the_same_mismatched_plant_whatever_the_campaign_size(tmp
         assert [r.varied for r in planned if r.variant == variant] == first
 
 
-def test_a_small_robustness_campaign_runs_every_variant(tmp_path):
-    spec = small_version(tmp_path, runs=2, t_max_s=15.0)
+@pytest.mark.parametrize("shipped", [SPEC, HARSH_SPEC], ids=["robustness", "harsh"])
+def test_a_small_robustness_campaign_runs_every_variant(tmp_path, shipped):
+    spec = small_version(tmp_path, runs=2, t_max_s=15.0, spec=shipped)
     out = tmp_path / "out"
     run_campaign(spec, out, workers=2, progress_stream=open(os.devnull, "w"), report=lambda line: None)
     store = ResultStore(out)
@@ -82,21 +88,24 @@ def plant_vehicles(spec):
         yield run.variant, run.sample, Vehicle(error.apply(scenario.vehicle))
 
 
-def test_no_draw_of_the_box_gives_an_indefinite_or_nearly_singular_m(tmp_path):
-    spec = small_version(tmp_path, runs=512, t_max_s=600)
+@pytest.mark.parametrize("shipped, floor", [(SPEC, SMALLEST_MASS_EIGENVALUE),
+                                            (HARSH_SPEC, SMALLEST_MASS_EIGENVALUE_HARSH)], ids=["robustness", "harsh"])
+def test_no_draw_of_the_box_gives_an_indefinite_or_nearly_singular_m(tmp_path, shipped, floor):
+    spec = small_version(tmp_path, runs=512, t_max_s=600, spec=shipped)
     smallest = {}
     for variant, sample, plant in plant_vehicles(spec):
         assert plant.params.inertia_about == CENTER_OF_GRAVITY, variant
         assert np.linalg.eigvalsh(plant.mass_rigid_body)[0] > 0.0, (variant, sample)
         smallest[variant, sample] = plant.smallest_mass_eigenvalue
     assert len(smallest) == len(spec.variants) * 512
-    assert min(smallest.values()) >= SMALLEST_MASS_EIGENVALUE
+    assert min(smallest.values()) >= floor
 
 
-def test_every_corner_of_the_plants_box_flies_its_first_second():
+@pytest.mark.parametrize("shipped", [SPEC, HARSH_SPEC], ids=["robustness", "harsh"])
+def test_every_corner_of_the_plants_box_flies_its_first_second(shipped):
     """The RK4 step (0.0125 s) holds at the box's extremes: mass, inertia, added mass and damping at
     their bounds, with the strongest current across the path and the weakest thrusters."""
-    spec = load_spec(SPEC)
+    spec = load_spec(shipped)
     bounds = {key: spec.vary[key].arguments for key in spec.vary if key.startswith(MODEL_ERROR)}
     assert len(bounds) == 4
     harshest = {"plant.current.speed_mps": spec.vary["plant.current.speed_mps"].arguments[1],

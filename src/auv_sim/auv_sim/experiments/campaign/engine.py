@@ -242,15 +242,43 @@ def dask_client(workers=None, scheduler=None, dashboard=False):
             cluster.close()
 
 
+class _StopSignals:
+    """SIGINT and SIGTERM raise in the main thread (KeyboardInterrupt, Terminated) and are remembered.
+
+    Python runs a signal's handler in whatever the main thread is executing; when that is a
+    finalizer (a ParquetWriter's __del__ as the store lets one go), the exception is printed as
+    "Exception ignored" and dropped, and the campaign would fly on to its end (seen once in CI).
+    So the handler also keeps the signal, and the loop raises it again after the batch in hand.
+    """
+
+    def __init__(self):
+        self.signum = None
+
+    def handle(self, signum, frame):
+        self.signum = signum
+        self.check()
+
+    def check(self):
+        """Raise the stop a signal asked for, if one did."""
+        if self.signum == signal.SIGTERM:
+            raise Terminated
+        if self.signum is not None:
+            raise KeyboardInterrupt
+
+
 @contextmanager
-def _sigterm_as_interrupt():
-    def interrupt(signum, frame):
-        raise Terminated
-    previous = signal.signal(signal.SIGTERM, interrupt)
+def _stop_signals():
+    """SIGTERM stops as Ctrl-C does; SIGINT keeps its disposition if it is ignored (a campaign
+    started in the background of a shell, or under nohup, is not stopped by the terminal's Ctrl-C)."""
+    stop = _StopSignals()
+    previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, stop.handle)}
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        previous[signal.SIGINT] = signal.signal(signal.SIGINT, stop.handle)
     try:
-        yield
+        yield stop
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def run_campaign(spec, out, workers=None, scheduler=None, dashboard=False, batch_size=None,
@@ -284,7 +312,7 @@ def run_campaign(spec, out, workers=None, scheduler=None, dashboard=False, batch
         return outcome
     plan_by_key = {(run.variant, run.sample): run for run in planned}
     from dask.distributed import as_completed
-    with _sigterm_as_interrupt(), dask_client(workers or os.cpu_count(), scheduler, dashboard) as client:
+    with _stop_signals() as stop, dask_client(workers or os.cpu_count(), scheduler, dashboard) as client:
         info = client.scheduler_info()
         outcome.workers = len(info["workers"])
         outcome.addresses = (info["address"], *info["workers"])
@@ -306,6 +334,7 @@ def run_campaign(spec, out, workers=None, scheduler=None, dashboard=False, batch
                 store.append(rows)
                 outcome.done_now += len(rows)
                 display.update(len(rows))
+                stop.check()                # a stop whose exception a finalizer swallowed
         except KeyboardInterrupt as exc:
             client.cancel(futures)
             display.close()
