@@ -666,7 +666,9 @@ def test_fault_times_and_the_progress_line_keep_up_under_load(tmp_path, domain_i
     progress = [line.split(" | ") for line in lines if line.startswith("t =")]
     assert len(progress) >= 3, lines
     lags = []
-    for fields in progress:
+    # The last line is the run's end, written once the loop has ended (as the launcher then waits for
+    # the last samples to settle): the lines before it are the live ones that must keep up.
+    for fields in progress[:-1]:
         sim_time = float(fields[0].split()[2])
         written = datetime.fromisoformat(fields[-1].strip()).timestamp()
         moved = watch.moved_past(sim_time)

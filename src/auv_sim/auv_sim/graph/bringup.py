@@ -449,6 +449,8 @@ def _run_to_the_end(graph, progress, interrupt):
     except GraphFailure as exc:
         failure = str(exc)
     wall_time = time.monotonic() - started
+    if progress:                # where the loop got to, now: not after the last samples have settled
+        progress.update(graph.newest, force=True)
     if stop is None:
         # Where the loop got to, not where the monitor has got to: a fault the launcher saw (a dead
         # plant) is stamped at the loop's newest sample, and its samples are already in this
@@ -478,8 +480,6 @@ def _run_to_the_end(graph, progress, interrupt):
             graph.spin_until(lambda: graph.caught_up(stop), SETTLE_TIMEOUT_S)
     except GraphFailure as exc:         # a node died while the last samples came in
         failure = failure or str(exc)
-    if progress:
-        progress.update(graph.newest, force=True)
     log = monitor.run_log(stop, scenario.sample_time, scenario.input_bound, wall_time)
     log.start_up_s = wall_time if start_up is None else min(start_up, wall_time)
     diverged = [values["message"] for key, values in monitor.fault_events.items()
