@@ -193,8 +193,9 @@ def outcomes_page():
              "any fault counted is complete with faults, never a clean success.\n\n",
              "## Fault kinds\n\n| fault kind | what it counts (who counts it) |\n|---|---|\n"]
     lines.extend(f"| `{kind}` | {_cell(text)} |\n" for kind, text in FAULT_KINDS.items())
-    lines.append("\n## Exit statuses of `auv-sil`\n\n| exit status | meaning |\n|---|---|\n")
-    lines.extend(f"| {status} | {_cell(text)} |\n" for status, text in EXIT_STATUSES.items())
+    lines.append("\n## Exit statuses of `auv-sil`\n\n| exit status | meaning | in full |\n|---|---|---|\n")
+    lines.extend(f"| {status} | {_cell(short)} | {_cell(detail)} |\n"
+                 for status, (short, detail) in EXIT_STATUSES.items())
     return "".join(lines)
 
 

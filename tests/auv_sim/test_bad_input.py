@@ -44,6 +44,8 @@ CLI_CASES = {
     "t_max below one sample": (["run", "--t-max", "1e-9", "--no-record"], "t_max"),
     "negative domain id": (["run", "--domain-id", "-1", "--no-record"], "--domain-id"),
     "domain id beyond 232": (["run", "--domain-id", "300", "--no-record"], "--domain-id"),
+    # The graph's MPC knows only its model (Scenario.plain_loop_only, as the audit uses it).
+    "a run given the oracle": (["run", "--no-record", "--set", "controller.oracle=true"], "controller.oracle: true"),
     "echo on a domain beyond 232": (["echo", "/auv/odom", "--domain-id", "233"], "--domain-id"),
     "record on a negative domain": (["record", "--bag", "x", "--domain-id", "-1"], "--domain-id"),
     "play on a domain that is no number": (["bag", "play", "x", "--domain-id", "one"], "--domain-id"),

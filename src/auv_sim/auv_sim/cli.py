@@ -31,19 +31,20 @@ MAX_DOMAIN_ID = 232         # the largest ROS_DOMAIN_ID Fast DDS maps to ports
 EXIT_SIGNAL_BASE = 128      # + the signal's number, as a shell reports a process a signal ended
 # auv-sil campaign: an audited row differed through the ROS graph (stopped by a signal: 128 + the signal).
 EXIT_AUDIT_FAILED = 3
-# What each exit status means: `auv-sil --help` and the documentation's outcome reference show this table.
+# What each exit status means, (in short, in full): `auv-sil --help` shows the short ones, the
+# documentation's outcome reference both.
 EXIT_STATUSES = {
-    EXIT_COMPLETE: "mission complete, no fault (a command other than run/simulate: done)",
-    EXIT_FAULTS: "mission complete with faults (printed on the `faults` line); `campaign --audit`: an audited "
-                 "row differed through the ROS graph",
-    EXIT_INCOMPLETE: "mission not complete (the JSON says why, under `failure`): t_max, a diverged or dead plant, a "
-                     "stalled graph; a graph that failed before its first samples leaves `mission_complete: false`, "
-                     "`failure` and the faults counted by then",
-    EXIT_BAD_INPUT: "bad input: a message naming the field or path and the value, never a traceback",
-    EXIT_SIGNAL_BASE + signal.SIGINT: "stopped by SIGINT (Ctrl-C): the graph stopped in order, the bag finalized, "
-                                      "the report written; a campaign keeps its finished batches",
-    EXIT_SIGNAL_BASE + signal.SIGTERM: "stopped by SIGTERM: as SIGINT",
-    EXIT_SIGNAL_BASE + signal.SIGHUP: "stopped by SIGHUP: as SIGINT",
+    EXIT_COMPLETE: ("mission complete, no fault", "a command other than run and simulate: done"),
+    EXIT_FAULTS: ("mission complete with faults", "printed on the `faults` line; `campaign --audit`: an audited "
+                  "row differed through the ROS graph"),
+    EXIT_INCOMPLETE: ("mission not complete", "the JSON says why, under `failure`: t_max, a diverged or dead plant, "
+                      "a stalled graph; a graph that failed before its first samples leaves `mission_complete: "
+                      "false`, `failure` and the faults counted by then"),
+    EXIT_BAD_INPUT: ("bad input", "a message naming the field or path and the value, never a traceback"),
+    EXIT_SIGNAL_BASE + signal.SIGINT: ("stopped by SIGINT", "Ctrl-C: the graph stopped in order, the bag "
+                                       "finalized, the report written; a campaign keeps its finished batches"),
+    EXIT_SIGNAL_BASE + signal.SIGTERM: ("stopped by SIGTERM", "as SIGINT"),
+    EXIT_SIGNAL_BASE + signal.SIGHUP: ("stopped by SIGHUP", "as SIGINT"),
 }
 
 
@@ -117,8 +118,8 @@ def _add_scenario_options(command):
 
 def build_parser():
     parser = _Parser(prog="auv-sil", description="Path-following minimax MPC of the Naminow-D AUV.",
-                     epilog="exit status: " + "; ".join(f"{status} {text.split(':')[0].split(' (')[0]}"
-                                                        for status, text in EXIT_STATUSES.items()))
+                     epilog="exit status: " + "; ".join(f"{status} {short}"
+                                                        for status, (short, _) in EXIT_STATUSES.items()))
     parser.add_argument("--version", action=_Version)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sim = commands.add_parser("simulate", help="run a preset in the plain loop (no ROS)")
@@ -322,12 +323,8 @@ def _run(args):
     from auv_sim.recording.bag import BagError
     from auv_sim.recording.report import make_report
     scenario = _scenario(args)
-    if scenario.velocity_feedback != "measured":
-        raise ConfigError("sil.velocity_feedback: commanded (the authors' velocity overwrite) is simulated in the "
-                          "plain loop (auv-sil simulate) only; the graph's plant integrates its own dynamics")
-    if scenario.controller.oracle:
-        raise ConfigError("controller.oracle: true (the controller given the true plant and current) is simulated "
-                          "in the plain loop (auv-sil simulate, campaigns) only; the graph's MPC knows its model")
+    if reason := scenario.plain_loop_only():
+        raise ConfigError(reason)
     # From here on SIGINT, SIGTERM and SIGHUP end the run in order: the graph stopped, the bag
     # finalized, the report written, then the exit status 128 + the signal.
     live = _live_server(args)
@@ -501,8 +498,11 @@ def _bench(args):
 
 
 def _echo(args):
-    from auv_sim.recording.tools import echo
-    return echo(args.topic, args.domain_id, args.count)     # refuses a bad TOPIC or --count before ROS starts
+    from auv_sim.recording.tools import ECHO_NODE, echo, topic_name
+    topic = topic_name(args.topic, "TOPIC", ECHO_NODE)      # refused, as a count below one, before ROS starts
+    if args.count is not None and args.count < 1:
+        raise ConfigError(f"--count: expected at least 1, got {args.count}")
+    return echo(topic, args.domain_id, args.count)
 
 
 def main(argv=None):

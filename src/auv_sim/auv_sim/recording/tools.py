@@ -40,13 +40,6 @@ def topic_name(text, field, node_name):
     return full
 
 
-def check_count(count):
-    """`echo --count`: how many messages to print, at least one (None: until Ctrl-C)."""
-    if count is not None and count < 1:
-        raise ConfigError(f"--count: expected at least 1, got {count}")
-    return count
-
-
 def record(bag, topics, domain_id=None):
     """Record until Ctrl-C (or SIGTERM); returns the exit status."""
     stop = StopRequest()
@@ -76,9 +69,8 @@ def as_plain_data(msg):
 
 
 def echo(topic, domain_id=None, count=None):
-    """Print each message on `topic` as YAML, `---` between them, until Ctrl-C or `count`.
-    A topic that is not a topic name, or a count below one, is refused before ROS starts."""
-    topic, count = topic_name(topic, "TOPIC", ECHO_NODE), check_count(count)
+    """Print each message on `topic` (a full name, as topic_name gives it) as YAML, `---` between
+    them, until Ctrl-C or `count` (at least one)."""
     stop = StopRequest()
     rclpy.init(domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     node = Node(ECHO_NODE)

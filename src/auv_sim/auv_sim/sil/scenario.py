@@ -57,6 +57,17 @@ class Scenario:
     t_max: float
     velocity_feedback: str = "measured"     # sil.velocity_feedback; "commanded": the authors' overwrite
 
+    def plain_loop_only(self):
+        """Why the ROS graph cannot fly this scenario (None: it can): the switches that only the plain
+        loop has. `auv-sil run` refuses with it, a campaign's audit leaves such rows out."""
+        if self.velocity_feedback != "measured":
+            return ("sil.velocity_feedback: commanded (the authors' velocity overwrite) is simulated in the plain "
+                    "loop (auv-sil simulate) only; the graph's plant integrates its own dynamics")
+        if self.controller.oracle:
+            return ("controller.oracle: true (the controller given the true plant and current) is simulated in the "
+                    "plain loop (auv-sil simulate, campaigns) only; the graph's MPC knows its model")
+        return None
+
 
 def read_guidance(section: Section, start_enu, sample_time):
     """(LOS parameters, mission file or None for a random mission, mission) from `guidance.*`; the

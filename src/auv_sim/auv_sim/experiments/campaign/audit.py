@@ -102,8 +102,7 @@ def differences(stored, replayed, tolerant=False):
 
 
 def _graph_flies(run):
-    scenario = load_scenario(run.preset, nest(run.overrides))
-    return not scenario.controller.oracle and scenario.velocity_feedback == "measured"
+    return load_scenario(run.preset, nest(run.overrides)).plain_loop_only() is None
 
 
 def audit_rows(rows, planned, count, seed, domain_id=None, report=print):
