@@ -353,7 +353,8 @@ class Graph:
             how = exit_description(returncode)
             said = f"{executable} exited ({', '.join(f'{k} {v}' for k, v in how.items())})"
             # At the loop's sample, not the monitor's: in lockstep the loop waits at the sample the node died in.
-            at = self.newest.settled()
+            noticed_ns = time.time_ns()
+            at = self.newest.refresh().stamp if executable == "plant_node" else self.newest.settled(noticed_ns)
             self.monitor.fault("node_exits", said, {"node": executable, **how}, at)
             if executable == "plant_node":
                 raise GraphFailure(f"{said}: the plant owns the graph's state and time, the run ends\n"

@@ -51,6 +51,7 @@ class NewestSample(Node):
         self._status = self.create_subscription(DiagnosticStatus, MISSION_STATUS, _never_called, NEWEST_STATUS_QOS,
                                                 raw=True)
         self.stamp = None               # the newest odometry stamp [ns]
+        self.published_ns = 0           # when the plant last published it, a re-send included (system clock) [ns]
         self.eta = None                 # its pose (NED) [m, rad]
         self.progress = None            # the newest MissionProgress
 
@@ -58,15 +59,16 @@ class NewestSample(Node):
         """Take what the readers hold; the newest values stay (a message older than them is ignored)."""
         for data in _take_all(self._clock):
             self._clock_ns = later_clock(self._clock_ns, data)
-        for data in _take_all(self._odometry):
+        for data, info in _take_all(self._odometry, with_info=True):
             try:
                 stamp, eta, _ = read_odometry(data)
             except BadMessage:
                 continue
             if stamp > self._clock_ns + StampGate.FUTURE_TOLERANCE_NS:
                 continue                # from the future (another publisher's): never taken as the loop's time
-            if self.stamp is None or stamp > self.stamp:
+            if self.stamp is None or stamp >= self.stamp:
                 self.stamp, self.eta = stamp, eta
+                self.published_ns = max(self.published_ns, info["source_timestamp"])
         for data in _take_all(self._status):
             try:
                 progress = mission_progress_from_values(read_diagnostic_status(data).values)
@@ -76,30 +78,31 @@ class NewestSample(Node):
                 self.progress = progress
         return self
 
-    def settled(self, quiet_s=0.1, limit_s=0.5):
-        """The newest odometry stamp once it has held still for `quiet_s` of wall time (at most
-        `limit_s`, after which the newest): after a node died, the lockstep loop waits at the
-        sample it died in (until the plant gives a dead MPC up, sil.command_timeout_s), and what DDS
-        has still to deliver of the samples before it (a loaded launcher's receive thread runs
-        behind) arrives within that. Free-running, the loop does not wait: the newest stamp then."""
+    def settled(self, since_ns, limit_s=5.0):
+        """The loop's sample once the plant has published after `since_ns` (system clock [ns]:
+        when a node's death was noticed), at most `limit_s` of wall time later (a dead plant
+        publishes nothing), else the newest stamp.
+
+        In lockstep the loop waits at the sample a node died in and the plant re-sends it every
+        `sil.resend_period_s`, so whatever it publishes after the death is that sample, however
+        far this process's DDS delivery runs behind (a loaded launcher's receive thread ran 2.7 s
+        of sim time behind, longer than any quiet spell it could have waited for). Free-running,
+        the loop does not wait: the next sample then."""
         deadline = time.monotonic() + limit_s
-        stamp = self.refresh().stamp
-        while time.monotonic() < deadline:
-            time.sleep(quiet_s)
-            if self.refresh().stamp == stamp:
-                break
-            stamp = self.stamp
-        return stamp
+        while self.refresh().published_ns <= since_ns and time.monotonic() < deadline:
+            time.sleep(0.01)
+        return self.stamp
 
 
 def _never_called(_):
     """The callback of a reader no executor spins (NewestSample)."""
 
 
-def _take_all(subscription):
+def _take_all(subscription, with_info=False):
+    """What the reader holds: each message, or with `with_info` (message, rmw message info)."""
     with subscription.handle:
         while (taken := subscription.handle.take_message(subscription.msg_type, subscription.raw)) is not None:
-            yield taken[0]
+            yield taken if with_info else taken[0]
 
 
 class Monitor(RunAssembler, Node):
