@@ -76,15 +76,20 @@ def parameters_page():
              "(`--preset paper`, `tuned`, `authors-code`) gives it, over the vehicle file "
              "`auv_msgs_py/config/vehicle.yaml`. Cross-field rules (the control horizon at most the horizon, "
              "the integration step dividing the sample time, M positive definite) are checked where the "
-             "values are used, not here.\n\n"]
+             "values are used, not here. A parameter marked *dynamic* can be set while the run flies (`ros2 "
+             "param set`, `auv-sil param set`, Foxglove's Parameters panel, `simulation.parameter_schedule`): "
+             "the node checks the change with the same rules and takes it at its next sample; every other "
+             "parameter is read-only on a running node.\n\n"]
     for group, names in groups.items():
         lines.append(f"## {group}\n\n")
         lines.append("| parameter | type | unit | range | description | " + " | ".join(PRESETS) + " |\n")
         lines.append("|---|---|---|---|---|" + "---|" * len(PRESETS) + "\n")
         for name in names:
             declared = PARAMETERS[name]
-            row = [f"`{name}`", _kind_text(declared), declared.unit, declared.range_text() or "finite",
-                   declared.description, *(_value_text(values[p][name]) for p in PRESETS)]
+            row = [f"`{name}`", _kind_text(declared) + (", *dynamic*" if declared.dynamic else ""), declared.unit,
+                   declared.range_text() or ("finite" if declared.kind in ("number", "integer", "vector") else ""),
+                   declared.description,
+                   *(_value_text(values[p][name]) if name in values[p] else "none" for p in PRESETS)]
             lines.append("| " + " | ".join(_cell(c) for c in row) + " |\n")
         lines.append("\n")
     return "".join(lines)

@@ -12,6 +12,12 @@ mission's progress in that file, and a node started with the file present (a res
 one before it was (auv_guidance.core.progress), with the integral or adaptive states of the
 current-aware laws (`guidance.law: ilos | alos`), so that it sends the references the one before
 it would have sent.
+Its dynamic parameters (the LOS radii, lookaheads and the current-aware laws' gains:
+auv_msgs_py.core.schema.DYNAMIC) can be set while it runs, and `simulation.parameter_schedule`
+sets them at given sim times: each change is checked by LosParameters' reader, taken at the next
+odometry before the reference is computed, and reported on /diagnostics at that stamp. A
+respawned node starts from its parameter file again (the schedule's past entries are taken at
+its first sample; a live change is not carried over).
 """
 
 import contextlib
@@ -23,7 +29,7 @@ from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
-from auv_guidance.core.los import NO_STATE, LosGuidance, LosParameters
+from auv_guidance.core.los import NO_STATE, LosGuidance, LosParameters, guidance_tuning
 from auv_guidance.core.mission import MissionError, mission_from_points
 from auv_guidance.core.mission_generator import read_mission
 from auv_guidance.core.progress import (
@@ -35,7 +41,8 @@ from auv_guidance.core.progress import (
     write_progress,
 )
 from auv_msgs_py.core.frames import ned_to_enu
-from auv_msgs_py.core.params import ConfigError, Section
+from auv_msgs_py.core.params import ConfigError, Section, flatten
+from auv_msgs_py.core.tuning import SCHEDULE, read_schedule
 from auv_msgs_py.ros.conversions import (
     BadMessage,
     MissionProgress,
@@ -45,7 +52,7 @@ from auv_msgs_py.ros.conversions import (
     stamp_ns,
 )
 from auv_msgs_py.ros.markers import mission_markers
-from auv_msgs_py.ros.node_support import OK, Diagnostics, StampGate, run_node
+from auv_msgs_py.ros.node_support import OK, Diagnostics, LiveTuning, StampGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
 from auv_msgs_py.ros.qos import INPUT_QOS, LATCHED_QOS, WRITER_QOS
 from auv_msgs_py.ros.topics import MARKERS, MISSION_STATUS, ODOM, REFERENCE, WAYPOINTS
@@ -63,13 +70,18 @@ class GuidanceNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("guidance", **kwargs)
-        root = Section(declare_sections(self, SECTIONS, extra=(START_PARAMETER, SAMPLE_TIME_PARAMETER)))
+        declared = declare_sections(self, SECTIONS, extra=(START_PARAMETER, SAMPLE_TIME_PARAMETER, SCHEDULE))
+        root = Section(declared)
         section = root.section("guidance")
         start_enu = root.section("plant").vector("initial_position_m")      # a random mission's first leg
         self._progress_file = section.text("progress_file") or None
         self._mission, path = read_mission(section, start_enu)
-        params = LosParameters.from_section(section, root.number(SAMPLE_TIME_PARAMETER))
+        sample_time = root.number(SAMPLE_TIME_PARAMETER)
+        params = LosParameters.from_section(section, sample_time)
+        schedule = read_schedule(root.section("simulation").schedule("parameter_schedule"), SCHEDULE)
         root.finish()
+        tuning = guidance_tuning(flatten(declared), sample_time, schedule)
+        tuning.check_schedule()
         if self._progress_file and not os.path.isdir(os.path.dirname(os.path.abspath(self._progress_file))):
             raise ConfigError(f"guidance.progress_file: {self._progress_file!r}: its directory does not exist")
         # A restart (the file is there): carry on the mission the node before this one was flying.
@@ -96,6 +108,7 @@ class GuidanceNode(Node):
             self._first_pose = progress.first_pose_ned
             self._reached_at = list(progress.reached_at_ns)
         self._diagnostics = Diagnostics(self)
+        self._tuning = LiveTuning(self, tuning, self._diagnostics)
         # Raw: odometry comes as its CDR bytes and the reference goes as bytes (auv_msgs_py.ros.wire).
         self.create_subscription(Odometry, ODOM, self._on_odometry, INPUT_QOS, raw=True)
         self.create_subscription(Path, WAYPOINTS, self._on_path, LATCHED_QOS)
@@ -126,6 +139,9 @@ class GuidanceNode(Node):
         if self._last and self._last[0] == stamp:        # the plant re-sent this sample
             self._reference.publish(self._last[1])
             return
+        params, _ = self._tuning.take(stamp)             # what was set since the last sample, or is scheduled now
+        if params is not None:
+            self._guidance.retune(params)
         reached_before, first = len(self._guidance.reached), self._last is None
         if first and self._law_state is not None and self._law_state.stamp_ns == stamp:
             self._guidance.state = self._law_state.used     # a restart, given the sample the dead node answered

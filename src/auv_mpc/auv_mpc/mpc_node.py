@@ -8,6 +8,11 @@ Solver status, iterations and time go to /diagnostics every sample. With its dis
 observer on (`controller.observer.enabled`) the node publishes the estimate d_hat it used for
 each sample on /auv/disturbance_estimate (base_link, FLU); a respawned node's observer starts
 from zero, as the plain loop's does at t_0 (the launcher counts the respawn).
+Its dynamic parameters (auv_msgs_py.core.schema.DYNAMIC: mpc.q, mpc.r, mpc.d_bar, the horizons and
+tolerances, controller.pid.*, controller.observer.bandwidth_radps) can be set while it runs, and
+`simulation.parameter_schedule` sets them at given sim times: each change is checked by the readers
+that checked the node's parameters, taken at the start of the next sample it solves, the
+controller rebuilt (auv_mpc.core.controller.retuned), and reported on /diagnostics at that stamp.
 A SIGINT that lands while OSQP solves reaches the node's stop flag right after the solve
 (auv_mpc.core.qp_backends.OsqpBackend.solve), so the node stops at once.
 """
@@ -16,12 +21,13 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
-from auv_mpc.core.controller import ControllerChoice
+from auv_mpc.core.controller import ControllerChoice, controller_tuning, retuned
 from auv_mpc.core.minimax import MpcParameters
-from auv_msgs_py.core.params import ConfigError, Section, SilParameters, read_timing
+from auv_msgs_py.core.params import ConfigError, Section, SilParameters, flatten, read_timing
+from auv_msgs_py.core.tuning import SCHEDULE, read_schedule
 from auv_msgs_py.core.vehicle import Vehicle, VehicleParameters
 from auv_msgs_py.ros.conversions import REFERENCE_KEY, REFERENCE_STAMP_KEY, BadMessage, reference_text, sample_ns
-from auv_msgs_py.ros.node_support import ERROR, OK, WARN, Diagnostics, StampGate, run_node
+from auv_msgs_py.ros.node_support import ERROR, OK, WARN, Diagnostics, LiveTuning, StampGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
 from auv_msgs_py.ros.qos import INPUT_QOS, WRITER_QOS
 from auv_msgs_py.ros.topics import DISTURBANCE_ESTIMATE, ODOM, REFERENCE, WRENCH_CMD
@@ -36,14 +42,18 @@ class MpcNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mpc", **kwargs)
-        root = Section(declare_sections(self, SECTIONS, extra=(ODOMETRY_DELAY_PARAMETER,)))
+        declared = declare_sections(self, SECTIONS, extra=(ODOMETRY_DELAY_PARAMETER, SCHEDULE))
+        root = Section(declared)
         vehicle = Vehicle(VehicleParameters.from_section(root.section("vehicle")))
         sample_time, input_bound = read_timing(root)
         params = MpcParameters.from_section(root.section("mpc"), sample_time, input_bound)
         odometry_delay = root.section("sensors").section("odometry").integer("delay_samples")   # the observer's -1
         choice = ControllerChoice.from_section(root.section("controller"), sample_time, input_bound, odometry_delay)
         self._sil = SilParameters.from_section(root.section("sil"))
+        schedule = read_schedule(root.section("simulation").schedule("parameter_schedule"), SCHEDULE)
         root.finish()
+        tuning = controller_tuning(flatten(declared), sample_time, input_bound, odometry_delay, schedule)
+        tuning.check_schedule()
         if choice.oracle:
             raise ConfigError("controller.oracle: true needs the plant's model error and the true current, which "
                               "the plain loop (auv-sil simulate) hands the controller; a node has neither")
@@ -53,6 +63,7 @@ class MpcNode(Node):
                           if choice.observer.enabled else None)
         self._sample_ns = sample_ns(1, sample_time)
         self._diagnostics = Diagnostics(self)
+        self._tuning = LiveTuning(self, tuning, self._diagnostics)
         # Raw: odometry and reference come as CDR bytes, the wrench goes as bytes (auv_msgs_py.ros.wire).
         self.create_subscription(Odometry, ODOM, self._on_odometry, INPUT_QOS, raw=True)
         self.create_subscription(PoseStamped, REFERENCE, self._on_reference, INPUT_QOS, raw=True)
@@ -103,6 +114,9 @@ class MpcNode(Node):
             return
         if self._estimate is not None and self._solved and stamp - self._solved[0] != self._sample_ns:
             self._mpc.observer.skip()               # not the next sample: the observer differences anew
+        parsed, changes = self._tuning.take(stamp)  # what was set since the last solve, or is scheduled now
+        if parsed is not None:
+            self._mpc = retuned(self._mpc, parsed, changes)
         result = self._mpc.solve(eta, nu, y_ref)
         wrench = wrench_data(result.tau, stamp)
         self._solved = (stamp, wrench)

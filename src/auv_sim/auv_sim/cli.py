@@ -1,9 +1,10 @@
 """`auv-sil`: the project's command line.
 
 `simulate` runs the plain loop; `run` runs the same scenario through the ROS 2 graph,
-records it to bags/ and makes its report; `report` makes it again from a bag; `record`, `echo`
-and `bag info|play|recover` are the pip-only user's `ros2 bag record`, `ros2 topic echo` and
-`ros2 bag info|play|reindex`; `study` and `campaign` fly many runs on Dask; `bench` times it all.
+records it to bags/ and makes its report; `report` makes it again from a bag; `record`, `echo`,
+`bag info|play|recover` and `param list|get|set` are the pip-only user's `ros2 bag record`,
+`ros2 topic echo`, `ros2 bag info|play|reindex` and `ros2 param list|get|set`; `study` and
+`campaign` fly many runs on Dask; `bench` times it all.
 Every command and option is in `build_parser()` (the documentation's CLI reference is generated
 from it), every exit status in EXIT_STATUSES.
 """
@@ -11,6 +12,7 @@ from it), every exit status in EXIT_STATUSES.
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import time
@@ -39,12 +41,16 @@ EXIT_STATUSES = {
                   "row differed through the ROS graph"),
     EXIT_INCOMPLETE: ("mission not complete", "the JSON says why, under `failure`: t_max, a diverged or dead plant, "
                       "a stalled graph; a graph that failed before its first samples leaves `mission_complete: "
-                      "false`, `failure` and the faults counted by then"),
-    EXIT_BAD_INPUT: ("bad input", "a message naming the field or path and the value, never a traceback"),
+                      "false`, `failure` and the faults counted by then; `param`: the node did not answer on "
+                      "the domain within --timeout"),
+    EXIT_BAD_INPUT: ("bad input", "a message naming the field or path and the value, never a traceback; `param`: "
+                     "an unknown parameter, a value not of its type, or the node refused it (its reason printed)"),
     EXIT_SIGNAL_BASE + signal.SIGINT: ("stopped by SIGINT", "Ctrl-C: the graph stopped in order, the bag "
                                        "finalized, the report written; a campaign keeps its finished batches"),
     EXIT_SIGNAL_BASE + signal.SIGTERM: ("stopped by SIGTERM", "as SIGINT"),
     EXIT_SIGNAL_BASE + signal.SIGHUP: ("stopped by SIGHUP", "as SIGINT"),
+    EXIT_SIGNAL_BASE + signal.SIGPIPE: ("output closed", "the reader of the output went away (`| head`): "
+                                        "the command stopped there, as a tool SIGPIPE ends"),
 }
 
 
@@ -171,6 +177,7 @@ def build_parser():
     campaign.add_argument("--dashboard", action="store_true", help="serve the Dask dashboard on 127.0.0.1:8787")
     campaign.set_defaults(handler=_campaign)
     _add_bag_commands(commands)
+    _add_param_commands(commands)
     bench = commands.add_parser("bench", help="MPC, plant and SIL speed against a cvxpy baseline (needs .[bench])")
     bench.add_argument("--json", type=Path, help="write the figures here as JSON")
     bench.add_argument("--domain-id", type=_domain_id, default=90, help="first ROS_DOMAIN_ID the graph runs use")
@@ -223,6 +230,84 @@ def _bag_play(args):
         raise ConfigError(f"BAG: {exc}") from exc
 
 
+# `auv-sil param ...`: the pip-only user's `ros2 param`, over the nodes' parameter services.
+PARAM_TIMEOUT_S = 10.0      # graph.parameter_client.DISCOVERY_TIMEOUT_S (not imported: it imports rclpy)
+
+
+def _add_param_commands(commands):
+    param = commands.add_parser("param", help="list, get or set a running node's parameters "
+                                              "(ros2 param list / get / set)")
+    tools = param.add_subparsers(dest="param_command", required=True, parser_class=_Parser)
+    listing = tools.add_parser("list", help="the node's parameter names, sorted, one a line")
+    _add_param_arguments(listing)
+    listing.add_argument("--describe", action="store_true",
+                         help="also each parameter's type, read-only or not, description and range")
+    listing.set_defaults(handler=_param_list)
+    get = tools.add_parser("get", help="a parameter's value, as ros2 param get prints it")
+    _add_param_arguments(get, "NAME")
+    get.set_defaults(handler=_param_get)
+    put = tools.add_parser("set", help="set a parameter: VALUE in YAML, converted to the type the node declared")
+    _add_param_arguments(put, "NAME", "VALUE")
+    put.set_defaults(handler=_param_set)
+
+
+def _add_param_arguments(tool, *positionals):
+    helps = {"NAME": "the parameter's dotted name (mpc.q)",
+             "VALUE": "the value in YAML (0.5, '[5, 5, 5, 1, 1, 1]', true, a path)"}
+    tool.add_argument("node", metavar="NODE", help="the node: plant, guidance or mpc (or /mpc)")
+    for name in positionals:
+        tool.add_argument(name.lower(), metavar=name, help=helps[name])
+    tool.add_argument("--domain-id", type=_domain_id, help="ROS_DOMAIN_ID (default: the environment's)")
+    tool.add_argument("--timeout", type=_finite_float, default=PARAM_TIMEOUT_S,
+                      help="seconds to wait for the node, then for each answer")
+
+
+def _remote_call(args, request):
+    """`request(remote)` on the node `args.node`: its exit status (1 when the node did not answer in time)."""
+    from auv_sim.graph.parameter_client import NodeNotFound, connect, node_name
+    if not args.timeout > 0:
+        raise ConfigError(f"--timeout: expected a positive number of seconds, got {args.timeout:g}")
+    node = node_name(args.node)         # refused before ROS starts
+    try:
+        with connect(node, args.domain_id, args.timeout) as remote:
+            return request(remote)
+    except NodeNotFound as exc:
+        print(f"auv-sil: error: {exc}", file=sys.stderr)
+        return EXIT_INCOMPLETE
+
+
+def _param_list(args):
+    from auv_sim.graph.parameter_client import describe_parameters, descriptor_text, list_parameters
+
+    def request(remote):
+        names = list_parameters(remote)
+        if args.describe:
+            print("\n".join(descriptor_text(d) for d in describe_parameters(remote, names)))
+        else:
+            print("\n".join(f"  {name}" for name in names))      # as ros2 param list NODE prints them
+        return EXIT_COMPLETE
+    return _remote_call(args, request)
+
+
+def _param_get(args):
+    from auv_sim.graph.parameter_client import get_parameter, value_text
+
+    def request(remote):
+        print(value_text(get_parameter(remote, args.name)))
+        return EXIT_COMPLETE
+    return _remote_call(args, request)
+
+
+def _param_set(args):
+    from auv_sim.graph.parameter_client import set_parameter, set_result_text
+
+    def request(remote):
+        result = set_parameter(remote, args.name, args.value)
+        print(set_result_text(result), file=sys.stdout if result.successful else sys.stderr)
+        return EXIT_COMPLETE if result.successful else EXIT_BAD_INPUT
+    return _remote_call(args, request)
+
+
 def scenario_overrides(args, vehicle_length):
     """The command-line options as parameter overrides (validated with the preset)."""
     overrides = {}
@@ -244,6 +329,9 @@ def format_metrics(metrics):
     for key, value in metrics.items():
         if isinstance(value, float):
             value = f"{value:.4g}"
+        elif key == "parameter_changes":
+            value = "; ".join(f"t = {change['time_s']:g} s {change['name']} {change['old']} -> {change['new']}"
+                              for change in value) or "none"
         elif isinstance(value, list):
             value = "[" + ", ".join(f"{v:.4g}" for v in value) + "]"
         elif key == "faults":
@@ -510,13 +598,19 @@ def main(argv=None):
     use_sil_dds()
     args = build_parser().parse_args(argv)
     try:
-        return args.handler(args)
+        status = args.handler(args)
+        sys.stdout.flush()              # a closed output is found here, not as the interpreter exits
+        return status
     except ConfigError as exc:
         print(f"auv-sil: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:    # Ctrl-C (or a campaign's SIGTERM) where no orderly stop caught it
         print("auv-sil: interrupted", file=sys.stderr)
         return EXIT_SIGNAL_BASE + getattr(exc, "signum", signal.SIGINT)
+    except BrokenPipeError:             # the output's reader went away (`auv-sil param list mpc | head`)
+        # What is left in stdout's buffer goes nowhere, not into a second error as the interpreter exits.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_SIGNAL_BASE + signal.SIGPIPE
 
 
 if __name__ == "__main__":

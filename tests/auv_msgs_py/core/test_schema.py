@@ -77,6 +77,8 @@ def in_range(name):
     if entry.kind == "vector":
         length = entry.length[0] if isinstance(entry.length, tuple) else entry.length
         return st.lists(st.floats(entry.low, entry.high), min_size=length, max_size=length)
+    if entry.kind == "schedule":
+        return st.sampled_from([[], [{"t_s": 0.1, "set": {"mpc.q": [1.0] * 6, "guidance.ilos.kappa": 2.0}}]])
     raise AssertionError(name)
 
 
@@ -100,6 +102,10 @@ def out_of_range(name):
             st.tuples(st.integers(0, length - 1), bad_element).map(
                 lambda pair: [pair[1] if i == pair[0] else DEFAULTS[name][i] for i in range(length)]),
             st.just(DEFAULTS[name][:-1]))
+    if entry.kind == "schedule":
+        return st.sampled_from([5, [{"t_s": -1.0, "set": {"mpc.q": [1.0] * 6}}],
+                                [{"t_s": 0.1, "set": {"vehicle.length_m": 1.0}}],
+                                [{"t_s": 0.1, "set": {"mpc.r": [0.0] * 6}}]])
     raise AssertionError(name)
 
 

@@ -134,6 +134,8 @@ def test_played_into_record_gives_the_same_messages_byte_for_byte(run_bag, tmp_p
     finally:
         stop_record(recorder)
     original, replayed = by_topic(run_bag), by_topic(tmp_path / "replayed")
+    original.pop("/parameter_events", None)     # not played unless asked for: what was set, not data
+    replayed.pop("/parameter_events", None)     # the player's and the recorder's own announcements
     assert "sim time" in output
     assert set(replayed) == set(original)
     for topic, messages in original.items():

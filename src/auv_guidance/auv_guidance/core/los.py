@@ -76,6 +76,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from auv_msgs_py.core.params import ConfigError, Section
+from auv_msgs_py.core.tuning import Tuning
 
 LAWS = ("los", "ilos", "alos")
 NO_STATE = (0.0, 0.0)       # the laws' states (horizontal, vertical) at a mission's start
@@ -155,6 +156,35 @@ class LosParameters:
         alos.finish()
         section.finish()
         return params
+
+
+# The keys of `guidance.*` LosParameters reads (the others name the mission: read_mission's).
+LOS_KEYS = ("circle_of_acceptance_m", "sphere_of_acceptance_m", "max_pitch_reference_deg", "law",
+            "lookahead_horizontal_m", "lookahead_vertical_m", "ilos", "alos")
+
+
+def guidance_tuning(parameters, sample_time, schedule=()):
+    """The Tuning of the LOS parameters (auv_msgs_py.core.tuning), owned by the "guidance" node.
+
+    Parameters
+    ----------
+    parameters : dict
+        Dotted name -> value of the run (all but `guidance.*`'s LOS_KEYS are left out).
+    sample_time : float
+        Ts [s].
+    schedule : sequence of ScheduledChange, optional
+        The run's `simulation.parameter_schedule`.
+
+    Returns
+    -------
+    Tuning
+        Its reader gives LosParameters, checked as the run's were; LosGuidance.retune takes them.
+    """
+    def read(nested):
+        return LosParameters.from_section(Section(nested).section("guidance"), sample_time)
+    values = {name: value for name, value in parameters.items()
+              if name.startswith("guidance.") and name.split(".")[1] in LOS_KEYS}
+    return Tuning("guidance", values, read, schedule)
 
 
 def parse_length(text, vehicle_length, field):
@@ -240,6 +270,18 @@ class LosGuidance:
     def __init__(self, params: LosParameters, waypoints_ned):
         self.params = params
         self.set_mission(waypoints_ned)
+
+    def retune(self, params: LosParameters):
+        """Fly on with new radii and gains from the next update; the legs already planned, the
+        waypoints reached and the laws' states stay (guidance.law and max_pitch_reference_deg,
+        which the legs depend on, are not dynamic).
+
+        Parameters
+        ----------
+        params : LosParameters
+            From guidance_tuning's reader.
+        """
+        self.params = params
 
     def set_mission(self, waypoints_ned):
         """Replace the mission; the next update's position becomes the start of leg 0.

@@ -30,7 +30,11 @@ from auv_mpc.core.observer import DisturbanceObserver, ObserverParameters
 from auv_mpc.core.pid import PidAutopilot, PidParameters
 from auv_msgs_py.core.frames import rotation_zyx
 from auv_msgs_py.core.params import Section
+from auv_msgs_py.core.tuning import Tuning
 from auv_msgs_py.core.vehicle import Vehicle
+
+# The sections a controller's Tuning holds: what MpcParameters and ControllerChoice read.
+TUNED_SECTIONS = ("mpc", "controller")
 
 
 @dataclass(frozen=True)
@@ -169,3 +173,69 @@ class CorrectedFeedforward:
         if self.observer is not None:
             self.observer.applied(result.tau)
         return result
+
+
+def controller_tuning(parameters, sample_time, input_bound, odometry_delay=None, schedule=()):
+    """The Tuning of a controller's parameters (auv_msgs_py.core.tuning), owned by the "mpc" node.
+
+    Parameters
+    ----------
+    parameters : dict
+        Dotted name -> value of the run (the other sections are left out).
+    sample_time : float
+        Ts [s].
+    input_bound : array_like, shape (6,)
+        FRD [N, N m].
+    odometry_delay : int, optional
+        sensors.odometry.delay_samples, for an observer delay of -1.
+    schedule : sequence of ScheduledChange, optional
+        The run's `simulation.parameter_schedule`.
+
+    Returns
+    -------
+    Tuning
+        Its reader gives (MpcParameters, ControllerChoice), checked as the run's were.
+    """
+    def read(nested):
+        root = Section(nested)
+        return (MpcParameters.from_section(root.section("mpc"), sample_time, input_bound),
+                ControllerChoice.from_section(root.section("controller"), sample_time, input_bound, odometry_delay))
+    values = {name: value for name, value in parameters.items() if name.split(".")[0] in TUNED_SECTIONS}
+    return Tuning("mpc", values, read, schedule)
+
+
+def retuned(controller, parsed, changes):
+    """The controller that flies on from this sample after `changes` (controller_tuning's take).
+
+    What changed is rebuilt and nothing else: a change of mpc.* builds the MPC again from the new
+    MpcParameters, its QP's constant data assembled and its backend set up anew (so its next solve
+    is a fresh controller's on the same state); controller.pid.* gives the PID new gains, its integral
+    kept; controller.observer.bandwidth_radps refilters the observer, its estimate kept.
+
+    Parameters
+    ----------
+    controller : MinimaxMpc or PidAutopilot or CorrectedFeedforward
+        The controller flying until now (ControllerChoice.build).
+    parsed : tuple of (MpcParameters, ControllerChoice)
+        The parameters from this sample on.
+    changes : list of ParameterChange
+        What changed.
+
+    Returns
+    -------
+    MinimaxMpc or PidAutopilot or CorrectedFeedforward
+        Of the same kind as `controller`.
+    """
+    mpc, choice = parsed
+    names = {change.name for change in changes}
+    wrapped = isinstance(controller, CorrectedFeedforward)
+    inner = controller.inner if wrapped else controller
+    if isinstance(inner, MinimaxMpc) and any(name.startswith("mpc.") for name in names):
+        inner = MinimaxMpc(inner.vehicle, mpc)
+    if isinstance(inner, PidAutopilot) and any(name.startswith("controller.pid.") for name in names):
+        inner = inner.retuned(choice.pid)
+    if not wrapped:
+        return inner
+    if controller.observer is not None and "controller.observer.bandwidth_radps" in names:
+        controller.observer.retune(choice.observer.bandwidth)
+    return CorrectedFeedforward(inner, controller.observer)

@@ -154,13 +154,25 @@ class DisturbanceObserver:
 
     def __init__(self, mass, bandwidth, sample_time, delay_samples=0):
         self._mass_over_ts = np.asarray(mass, dtype=float) / sample_time
-        self._keep = np.exp(-np.asarray(bandwidth, dtype=float) * sample_time)
-        self._gain = 1.0 - self._keep
+        self._sample_time = sample_time
+        self.retune(bandwidth)
         self.estimate = np.zeros(6)
         self._previous = None           # (nu, chi) of the last sample
         # The inputs applied over the last delay + 1 samples, oldest first: with the odometry D
         # samples late, nu_k - nu_{k-1} is the vehicle's response to the oldest of them.
         self._inputs = deque(maxlen=delay_samples + 1)
+
+    def retune(self, bandwidth):
+        """Filter at `bandwidth` omega per axis [rad/s] from the next update on; the estimate and the
+        samples it differences are kept, so that a retune is no restart.
+
+        Parameters
+        ----------
+        bandwidth : array_like, shape (6,)
+            omega per axis X Y Z K M N [rad/s]: the estimate's first-order lag is 1/omega.
+        """
+        self._keep = np.exp(-np.asarray(bandwidth, dtype=float) * self._sample_time)
+        self._gain = 1.0 - self._keep
 
     def update(self, nu, chi):
         """d_hat_k from the measured nu_k (FRD [m/s, rad/s]) and chi_k = chi(eta_k, nu_k) [N, N m];

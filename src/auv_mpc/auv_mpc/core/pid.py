@@ -161,6 +161,23 @@ class PidAutopilot:
         self._integral_limit = np.divide(params.input_bound / diagonal, self._ki, out=np.zeros(6),
                                          where=self._ki > 0.0)
 
+    def retuned(self, params: PidParameters):
+        """The autopilot with new gains, its integral carried over (clamped to the new gains' limit):
+        a retune, not a restart. The integral term K_i int(e) changes with K_i at once.
+
+        Parameters
+        ----------
+        params : PidParameters
+            The new gains (same Ts and input bound).
+
+        Returns
+        -------
+        PidAutopilot
+        """
+        autopilot = PidAutopilot(self.vehicle, params)
+        autopilot._integral = np.clip(self._integral, -autopilot._integral_limit, autopilot._integral_limit)
+        return autopilot
+
     def error(self, eta, y_ref):
         """e = J(eta)^-1 (eta - y_ref): the pose error in body axes [m, rad], angles wrapped.
 

@@ -201,6 +201,12 @@ class Section:
                 self._fail(key, expected, value)
         return [float(item) for item in value]
 
+    def schedule(self, key, default=_MISSING):
+        """A parameter schedule as given: its list of entries or their text (auv_msgs_py.core.tuning
+        .read_schedule reads and checks it)."""
+        self._declared(key, "schedule")
+        return self._get(key, default)
+
     def section(self, key, default=_MISSING):
         """A nested mapping as a Section of its own."""
         return Section(self._get(key, default), self._name(key), self._source)

@@ -16,13 +16,13 @@ code that needs them; they are not ranges.
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 # Quadratic-damping and added-mass derivatives of the vehicle file, Fossen's names and signs.
 DAMPING_KEYS = ("Xuu", "Yvv", "Zww", "Yrr", "Zqq", "Mww", "Mqq", "Nvv", "Nrr", "Kpp")
 ADDED_MASS_KEYS = ("Xud", "Yvd", "Zwd", "Kpd", "Mqd", "Nrd", "Yrd", "Zqd", "Mwd", "Nvd")
 
-KINDS = ("number", "integer", "flag", "text", "vector")
+KINDS = ("number", "integer", "flag", "text", "vector", "schedule")
 
 
 @dataclass(frozen=True)
@@ -30,7 +30,8 @@ class Declared:
     """One parameter: kind, unit, inclusive range [low, high] (None: unbounded but finite).
 
     For a vector, `length` is the number of elements (a tuple when several are allowed)
-    and the range applies to each element.
+    and the range applies to each element. `dynamic`: the running nodes accept a change of it
+    between two samples (DYNAMIC below); every other parameter is read-only once a node runs.
     """
 
     kind: str
@@ -40,6 +41,7 @@ class Declared:
     high: float = None
     length: object = None
     choices: tuple = None       # text: the values allowed
+    dynamic: bool = False       # writable on a running node (auv_msgs_py.core.tuning)
 
     def range_text(self):
         """'in [0.001, 10] s', 'one of mpc, pid' (or '' when unbounded): the words every refusal uses."""
@@ -226,6 +228,10 @@ PARAMETERS = {
     "mpc.daqp.primal_tolerance": _number("DAQP primal feasibility tolerance", "-", 1e-15, 1.0),
     "mpc.daqp.dual_tolerance": _number("DAQP dual feasibility tolerance", "-", 1e-15, 1.0),
     "simulation.t_max_s": _number("simulated time limit of a run (at least one sample)", "s", 1e-3, 1e7),
+    "simulation.parameter_schedule": Declared(
+        "schedule", "changes of dynamic parameters during the run: a list of {t_s: sim time [s], set: {dotted name: "
+        "value}}, each applied at the first sample with t_k >= t_s, as a live change is (plain loop and nodes "
+        "alike; auv_msgs_py.core.tuning); to a node, as its JSON text"),
     "sil.velocity_feedback": Declared(
         "text", "measured: the plant's velocity evolves by its dynamics; commanded, " + AUTHORS + "after each "
         "sample the plant's velocity is overwritten with the MPC's commanded velocity nu + dnu_0, at which "
@@ -238,6 +244,23 @@ PARAMETERS = {
     "sil.max_reference_age_s": _number("free-running: oldest reference the MPC uses", "s", 0.0, 3600.0),
     "sil.min_subscribers": Declared("integer", "plant holds t_0 until this many odometry subscribers", "-", 0, 1000),
 }
+
+
+# What can change between two samples without rebuilding the world: the MPC's weights, bound, horizons
+# and solver tolerances (its QP is rebuilt and set up again, its observer's state kept), the PID's
+# gains (its integral kept), the observer's bandwidth, and the LOS radii and the current-aware laws'
+# gains (the legs already planned stay: guidance.max_pitch_reference_deg and guidance.law do not
+# change). Not the vehicle, the plant, the waves, the timing or which controller or solver flies.
+DYNAMIC = (
+    "mpc.q", "mpc.r", "mpc.d_bar", "mpc.horizon", "mpc.control_horizon", "mpc.eps_abs", "mpc.eps_rel",
+    "mpc.max_iter", "mpc.polishing", "mpc.daqp.primal_tolerance", "mpc.daqp.dual_tolerance",
+    "controller.pid.natural_frequency_radps", "controller.pid.damping_ratio", "controller.pid.integral_time_s",
+    "controller.observer.bandwidth_radps",
+    "guidance.circle_of_acceptance_m", "guidance.sphere_of_acceptance_m", "guidance.lookahead_horizontal_m",
+    "guidance.lookahead_vertical_m", "guidance.ilos.kappa", "guidance.alos.gamma_horizontal_radpms",
+    "guidance.alos.gamma_vertical_radpms", "guidance.alos.max_estimate_deg",
+)
+PARAMETERS = {name: replace(entry, dynamic=True) if name in DYNAMIC else entry for name, entry in PARAMETERS.items()}
 
 
 def declared(name):

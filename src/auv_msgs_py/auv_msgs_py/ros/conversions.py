@@ -255,6 +255,9 @@ HARDWARE_ID = "auv"
 # The MPC's record of each solve names the reference it solved for (y_ref NED/ZYX, full precision) and
 # that reference's stamp: the run log falls back on it for a sample whose /auv/reference it lacks.
 REFERENCE_KEY, REFERENCE_STAMP_KEY = "y_ref", "reference_stamp_ns"
+# A node's record of the parameters it changed at a sample: the JSON list of ParameterChange.as_dict()
+# (auv_msgs_py.core.tuning), on a /diagnostics status of that stamp.
+PARAMETER_CHANGES_KEY = "parameter_changes"
 
 
 def reference_text(y_ref):

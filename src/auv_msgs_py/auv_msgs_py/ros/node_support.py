@@ -1,5 +1,6 @@
 """What the three node shells share: diagnostics, dropping bad messages, a main()."""
 
+import json
 import math
 import signal
 import sys
@@ -8,6 +9,7 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -16,7 +18,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
 
 from auv_msgs_py.core.params import ConfigError
-from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, HARDWARE_ID, BadMessage
+from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, HARDWARE_ID, PARAMETER_CHANGES_KEY, BadMessage
 from auv_msgs_py.ros.parameters import default_parameters, describe, flatten
 from auv_msgs_py.ros.qos import WRITER_QOS
 from auv_msgs_py.ros.topics import DIAGNOSTICS
@@ -81,6 +83,50 @@ class Diagnostics:
         if now - self._reported >= self.DROP_REPORT_PERIOD_S:
             self._reported = now
             self.publish(stamp, WARN, f"dropped a message on {topic}: {reason}")
+
+
+class LiveTuning:
+    """A node's Tuning (auv_msgs_py.core.tuning) on the ROS parameter services.
+
+    A set request (`ros2 param set`, `set_parameters_atomically`, Foxglove's Parameters panel,
+    `auv-sil param set`) of the node's dynamic parameters is checked whole by the Tuning's reader:
+    refused with its reason in the SetParametersResult (nothing changes), else staged. rclpy refuses
+    the read-only ones itself, saying so, and checks type and scalar range before this. The node
+    calls `take(stamp)` at the start of each sample it acts on; what changed is reported on
+    /diagnostics at that stamp (PARAMETER_CHANGES_KEY), so that the run's record says at which sample.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node whose parameters are tuned (they are declared already).
+    tuning : Tuning
+        Its values, reader and schedule.
+    diagnostics : Diagnostics
+        Where the changes taken are reported.
+    """
+
+    def __init__(self, node, tuning, diagnostics):
+        self._node, self._tuning, self._diagnostics = node, tuning, diagnostics
+        node.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def _on_set_parameters(self, parameters):
+        changes = {parameter.name: parameter.value for parameter in parameters if parameter.name in self._tuning.values}
+        if changes:
+            try:
+                self._tuning.stage(changes)
+            except ConfigError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def take(self, stamp):
+        """The Tuning's take at the sample of `stamp` [ns]: (parsed parameters or None, [ParameterChange])."""
+        parsed, changes = self._tuning.take(stamp)
+        if changes:
+            names = ", ".join(change.name for change in changes)
+            self._node.get_logger().info(f"t = {stamp / 1e9:.1f} s: parameters changed: {names}")
+            self._diagnostics.publish(stamp, OK, f"parameters changed: {names}", {
+                PARAMETER_CHANGES_KEY: json.dumps([change.as_dict() for change in changes])})
+        return parsed, changes
 
 
 class StampGate:

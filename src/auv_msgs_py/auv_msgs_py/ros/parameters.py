@@ -14,6 +14,7 @@ from rclpy.exceptions import InvalidParameterValueException
 
 from auv_msgs_py.core.params import ConfigError, deep_merge, flatten, load_parameter_file, nest, package_config
 from auv_msgs_py.core.schema import declared
+from auv_msgs_py.core.tuning import schedule_text
 from auv_msgs_py.core.vehicle import vehicle_file
 
 
@@ -26,7 +27,8 @@ def describe(name):
 
 _TYPES = {"number": ParameterType.PARAMETER_DOUBLE, "integer": ParameterType.PARAMETER_INTEGER,
           "flag": ParameterType.PARAMETER_BOOL, "text": ParameterType.PARAMETER_STRING,
-          "vector": ParameterType.PARAMETER_DOUBLE_ARRAY}
+          "vector": ParameterType.PARAMETER_DOUBLE_ARRAY,
+          "schedule": ParameterType.PARAMETER_STRING}     # its JSON text (auv_msgs_py.core.tuning)
 
 
 def default_parameters(preset="paper"):
@@ -36,13 +38,15 @@ def default_parameters(preset="paper"):
 
 
 def descriptor(name):
-    """Read-only (the cores are built once), typed, with its unit in the text and its range.
+    """Typed, with its unit in the text and its range; read-only unless the schema declares it
+    dynamic (auv_msgs_py.core.tuning: the node then checks a change with its reader and takes it
+    at its next sample).
 
     rclpy enforces `floating_point_range` / `integer_range` on scalars; a vector's range is
     in `additional_constraints` and checked by the core's reader right after declaring.
     """
     entry = declared(name)
-    desc = ParameterDescriptor(description=describe(name), read_only=True, type=_TYPES[entry.kind],
+    desc = ParameterDescriptor(description=describe(name), read_only=not entry.dynamic, type=_TYPES[entry.kind],
                                additional_constraints=entry.range_text())
     bounded = entry.low is not None and entry.high is not None
     if entry.kind == "number" and bounded:
@@ -60,9 +64,12 @@ def declare_sections(node, sections, extra=()):
     the parameter, the value and the declared range, as the cores' own readers do.
     """
     defaults = flatten(default_parameters())
+    defaults.update({name: "" for name in extra if name not in defaults and declared(name).kind == "schedule"})
     names = [name for name in defaults if name.split(".")[0] in sections or name in extra]
     for name in names:
         default = defaults[name]
+        if declared(name).kind == "schedule":
+            default = schedule_text(default)    # a list of mappings is no ROS parameter type: its JSON
         try:
             node.declare_parameter(name, default, descriptor(name))
         except InvalidParameterValueException as exc:

@@ -27,6 +27,9 @@ PATH_FLOWN = "/auv/path"                   # the path flown so far, decimated
 CURRENT = "/auv/current"                   # the ocean current the plant applies (when there is one)
 GROUND_TRUTH = "/auv/ground_truth"         # the true state, when /auv/odom carries navigation errors
 DISTURBANCE_ESTIMATE = "/auv/disturbance_estimate"  # the MPC's observer's d_hat, when it has one
+# rclpy's own (rcl_interfaces/msg/ParameterEvent, volatile): every node says there what was set on it.
+# Not one of the graph's data topics: a run's bag records it beside them (its writers are not ours).
+PARAMETER_EVENTS, PARAMETER_EVENTS_TYPE = "/parameter_events", "rcl_interfaces/msg/ParameterEvent"
 
 # Every topic of the graph and its message class: what a run records by default.
 TOPIC_TYPES = {ODOM: Odometry, REFERENCE: PoseStamped, WRENCH_CMD: WrenchStamped, WRENCH_APPLIED: WrenchStamped,

@@ -30,7 +30,9 @@ from dataclasses import replace
 import numpy as np
 
 from auv_guidance.core.los import LAWS, LosGuidance
+from auv_mpc.core.controller import controller_tuning, retuned
 from auv_mpc.core.minimax import MinimaxMpc
+from auv_msgs_py.core.params import flatten
 from auv_msgs_py.core.vehicle import Vehicle
 from auv_msgs_py.ros.dds import dds_environment
 from auv_sim.sil.provenance import environment
@@ -79,6 +81,36 @@ def observer_cost(scenario, states):
             times[name].append(time.perf_counter() - started)
     rows = {name: percentiles(seconds) for name, seconds in times.items()}
     return {**rows, "p50_ratio": rows["observer"]["p50_ms"] / rows["plain"]["p50_ms"]}
+
+
+def retune_cost(scenario, states, changes=60):
+    """What a live change of the MPC's weights costs, per backend: the rebuild (auv_mpc.core.controller
+    .retuned: the QP's constant data assembled, the backend set up again) and the first solve after it,
+    which starts cold, against a warm step at the same state. `changes` states of the run, each with a
+    change of mpc.q (two values in turn, so that each is one)."""
+    vehicle = Vehicle(scenario.vehicle)
+    rows = {}
+    for solver in ("osqp", "daqp"):
+        tuning = controller_tuning({**flatten(scenario.parameters), "mpc.solver": solver}, scenario.sample_time,
+                                   scenario.input_bound, scenario.odometry.delay_samples)
+        controller = scenario.controller.build(vehicle, replace(scenario.mpc, solver=solver))
+        times = {"rebuild": [], "first_solve": [], "warm_step": []}
+        for index, (eta, nu, y_ref) in enumerate(states[::max(1, len(states) // changes)]):
+            controller.solve(eta, nu, y_ref)
+            started = time.perf_counter()
+            controller.solve(eta, nu, y_ref)
+            times["warm_step"].append(time.perf_counter() - started)
+            tuning.stage({"mpc.q": [6.0 - index % 2] * 3 + [0.1] * 3})
+            started = time.perf_counter()
+            controller = retuned(controller, *tuning.take(0))
+            times["rebuild"].append(time.perf_counter() - started)
+            started = time.perf_counter()
+            controller.solve(eta, nu, y_ref)
+            times["first_solve"].append(time.perf_counter() - started)
+        rows[solver] = {name: percentiles(seconds) for name, seconds in times.items()}
+        rows[solver]["p50_ratio"] = ((rows[solver]["rebuild"]["p50_ms"] + rows[solver]["first_solve"]["p50_ms"])
+                                     / rows[solver]["warm_step"]["p50_ms"])
+    return rows
 
 
 def guidance_cost(scenario, states):
@@ -309,6 +341,7 @@ def run_benchmarks(domain_id=90, report=print):
     results["mpc_nominal"], _ = mpc_steps(vehicle, replace(scenario.mpc, d_bar=np.zeros(6)), states)
     results["observer_cost"] = observer_cost(scenario, states)
     results["guidance_cost"] = guidance_cost(scenario, states)
+    results["retune_cost"] = retune_cost(scenario, states)
     if importlib.util.find_spec("cvxpy") is None:
         report("cvxpy is not installed (pip install -e '.[bench]', as `make bench` does): no cvxpy baseline")
         results["cvxpy_minimax"] = None
@@ -360,6 +393,10 @@ def format_results(results):
                  f"{qa['max_ms']:.2f} | {_cpu(qa)} | |")
     lines += ["", f"Largest |U_OSQP - U_DAQP| over the run: {results['osqp_vs_daqp_max_plan_difference']:.1e}"]
     lines += ["", f"The observer adds {100 * (cost['p50_ratio'] - 1):.1f} % to the DAQP step (p50, alternated)"]
+    for solver, row in results["retune_cost"].items():
+        lines += ["", f"A live change of mpc.q ({solver}): rebuild {row['rebuild']['p50_ms']:.3f} ms (p99 "
+                  f"{row['rebuild']['p99_ms']:.3f}), first solve after it {row['first_solve']['p50_ms']:.3f} ms, "
+                  f"together {row['p50_ratio']:.1f} warm steps ({row['warm_step']['p50_ms']:.3f} ms; p50)"]
     guidance = results["guidance_cost"]
     lines += ["", "Guidance update, p50 [ms]: " + ", ".join(
         f"{law} {row['p50_ms']:.4f} ({guidance['p50_ratio_to_los'][law]:.2f} of los)"

@@ -28,11 +28,13 @@ from rclpy.signals import SignalHandlerOptions
 from auv_guidance.guidance_node import GuidanceNode
 from auv_mpc.mpc_node import MpcNode
 from auv_msgs_py.core.frames import ned_to_enu
+from auv_msgs_py.core.tuning import SCHEDULE, schedule_text
 from auv_msgs_py.ros.conversions import sample_ns
 from auv_msgs_py.ros.dds import dds_environment, use_sil_dds
 from auv_msgs_py.ros.parameters import default_parameters, flatten, nest
 from auv_msgs_py.ros.shm import graph_domain, remove_stale_files
-from auv_sim.graph.foxglove_bridge import FoxgloveBridge
+from auv_msgs_py.ros.topics import PARAMETER_EVENTS, TOPIC_TYPES
+from auv_sim.graph.foxglove_bridge import FoxgloveBridge, FoxgloveParameters
 from auv_sim.graph.monitor import Monitor, NewestSample
 from auv_sim.plant_node import PlantNode
 from auv_sim.recording.bag import BagWriter
@@ -68,7 +70,9 @@ def ros_parameters(scenario: Scenario):
     typed = {}
     for name, value in flatten(scenario.parameters).items():
         default = declared.get(name)
-        if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+        if name == SCHEDULE:
+            value = schedule_text(value)        # a node's string parameter: its JSON text
+        elif isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         elif isinstance(default, list) and default and isinstance(default[0], float):
             value = [float(v) for v in value]
@@ -299,13 +303,17 @@ class Graph:
             self.monitor = self.add(Monitor, use_sim_time=True)
             self.newest = NewestSample(context=self.context)      # never spun: read when asked
             if bag is not None:
-                self.recorder = self.attach(Recorder(bag, context=self.context, parameter_overrides=[
-                    Parameter("use_sim_time", value=True)]))
+                # With rclpy's /parameter_events: what was set on which node, and when (sim time).
+                self.recorder = self.attach(Recorder(bag, topics=(*TOPIC_TYPES, PARAMETER_EVENTS),
+                                                     context=self.context, parameter_overrides=[
+                                                         Parameter("use_sim_time", value=True)]))
             self.live = live            # a LiveServer, fed by the recorder's subscriptions, else by a bridge's
             if live is not None and self.recorder is not None:
                 self.recorder.listeners.append(live.log)
             elif live is not None:
                 self.attach(FoxgloveBridge(live, context=self.context))
+            if live is not None:        # its Parameters panel: the nodes' parameter services, recorded or not
+                self.attach(FoxgloveParameters(live, context=self.context))
             if processes:
                 self.supervisor = Supervisor(self.parameters, domain_id, self._workdir.name)
             else:

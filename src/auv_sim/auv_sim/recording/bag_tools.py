@@ -27,7 +27,7 @@ from rosgraph_msgs.msg import Clock
 from auv_msgs_py.core.params import ConfigError
 from auv_msgs_py.ros.conversions import time_msg
 from auv_msgs_py.ros.node_support import StopRequest
-from auv_msgs_py.ros.topics import CLOCK, message_class
+from auv_msgs_py.ros.topics import CLOCK, PARAMETER_EVENTS, message_class
 from auv_sim.recording.bag import BagError, bag_file, read_messages, read_metadata
 
 TIME_NOTE = "log times are sim time (the graph's /clock, 0 at the start of the run), not wall-clock time"
@@ -156,14 +156,17 @@ def check_rate(rate):
 
 
 def playlist(bag, topics=None, clock=False):
-    """The messages `play` sends, in log-time order, and the topics' (type, durability)."""
+    """The messages `play` sends, in log-time order, and the topics' (type, durability); /parameter_events
+    only when `topics` names it."""
     summary = summarize(bag)
     present = {t.name: t for t in summary.topics}
     if topics:
         missing = [t for t in topics if t not in present]
         if missing:
             raise ConfigError(f"--topics: {', '.join(missing)} not in {bag} (it holds {', '.join(present)})")
-    chosen = set(topics or present)
+    # rclpy's /parameter_events is a record of what was set on which node, not data to replay: played
+    # into a live graph it would tell every parameter tool of sets that never happened. Only on request.
+    chosen = set(topics or (name for name in present if name != PARAMETER_EVENTS))
     if clock:
         chosen.discard(CLOCK)       # the player's own /clock replaces the recorded one
     messages, _ = read_messages(summary.path)

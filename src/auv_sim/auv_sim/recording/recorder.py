@@ -16,7 +16,16 @@ from rclpy.qos import DurabilityPolicy
 
 from auv_msgs_py.ros.node_support import Diagnostics
 from auv_msgs_py.ros.qos import INPUT_QOS, RECORD_LATCHED_QOS, RECORD_QOS
-from auv_msgs_py.ros.topics import CLOCK, LATCHED_TOPICS, TOPIC_TYPES, WAYPOINTS, message_class, type_name
+from auv_msgs_py.ros.topics import (
+    CLOCK,
+    LATCHED_TOPICS,
+    PARAMETER_EVENTS,
+    PARAMETER_EVENTS_TYPE,
+    TOPIC_TYPES,
+    WAYPOINTS,
+    message_class,
+    type_name,
+)
 from auv_msgs_py.ros.wire import later_clock
 from auv_sim.recording.bag import BagWriter
 
@@ -41,6 +50,8 @@ class Recorder(Node):
         for topic in self._wanted:
             if topic in TOPIC_TYPES:
                 self._subscribe(topic, type_name(TOPIC_TYPES[topic]), topic in LATCHED_TOPICS)
+            elif topic == PARAMETER_EVENTS:     # rclpy's, volatile: from the start, or a set mid-run is missed
+                self._subscribe(topic, PARAMETER_EVENTS_TYPE, False)
         if len(self._subscribed) < len(self._wanted):
             # On the steady clock: the recorder runs on sim time, and /clock may not be there yet (or at all).
             self.create_timer(DISCOVERY_PERIOD_S, self._discover, clock=Clock(clock_type=ClockType.STEADY_TIME))

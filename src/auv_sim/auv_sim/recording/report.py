@@ -112,7 +112,14 @@ def _figures(log, rho_s, directory):
     t_in = t[:len(series["tau"])]
     figures = {}
 
-    def save(name, title, fig):
+    changed_at = sorted({change.time_s for change in log.parameter_changes})
+
+    def save(name, title, fig, over_time=True):
+        if changed_at and over_time:    # every panel over time marks the samples parameters changed at
+            for ax in fig.axes:
+                for time_s in changed_at:
+                    ax.axvline(time_s, color="tab:purple", linestyle=":", linewidth=1.2)
+            title += " (dotted: parameters changed)"
         fig.suptitle(title)
         fig.tight_layout()
         fig.savefig(directory / name, dpi=DPI)
@@ -120,7 +127,7 @@ def _figures(log, rho_s, directory):
         figures[name] = title
 
     save("path_3d.png", "3-D path with waypoints" + (f" and spheres of acceptance (rho_s = {rho_s:g} m)"
-                                                      if rho_s else ""), path_3d_figure(log, rho_s))
+                                                      if rho_s else ""), path_3d_figure(log, rho_s), over_time=False)
 
     fig, ax = plt.subplots(figsize=FIGURE_SIZE)
     ax.plot(path[:, 0], path[:, 1], label="vehicle path")
@@ -128,12 +135,15 @@ def _figures(log, rho_s, directory):
     if rho_s:
         for x, y, _ in waypoints:
             ax.add_patch(plt.Circle((x, y), rho_s, color="tab:red", fill=False, alpha=0.5))
+    if changed_at:
+        where = path[np.searchsorted(t, changed_at).clip(max=len(t) - 1)]
+        ax.scatter(where[:, 0], where[:, 1], marker="D", color="tab:purple", zorder=3, label="parameters changed")
     ax.set_aspect("equal")
     ax.set_xlabel("x (east) [m]")
     ax.set_ylabel("y (north) [m]")
     ax.legend()
     ax.grid(True)
-    save("path_xy.png", "Horizontal path", fig)
+    save("path_xy.png", "Horizontal path", fig, over_time=False)
 
     def six_axes(labels, draw):
         """One panel per degree of freedom (surge, sway, heave left; roll, pitch, yaw right)."""
@@ -198,9 +208,17 @@ def _markdown(name, custom, metrics, figures):
     run = {k: v for k, v in custom.items() if k != "environment"}      # a section of its own, below
     if run:
         lines += ["| run | |", "|---|---|"] + [f"| {k} | {v} |" for k, v in run.items()] + [""]
+    changes = metrics.get("parameter_changes") or []
+    if changes:
+        preset = custom.get("preset", "its preset")
+        lines += [f"This run is not the preset {preset} as it is: {len(changes)} parameter change(s) while it flew "
+                  "(live or `simulation.parameter_schedule`), each from the sample at its time.", "",
+                  "| from t [s] | node | parameter | old | new |", "|---|---|---|---|---|"]
+        lines += [f"| {c['time_s']:g} | {c['node']} | {c['name']} | {c['old']} | {c['new']} |" for c in changes]
+        lines.append("")
     lines += ["| metric | value |", "|---|---|"]
     for key, value in metrics.items():
-        if key in ("faults", "environment", "report_environment"):
+        if key in ("faults", "environment", "report_environment", "parameter_changes"):
             continue                    # sections of their own, below
         if isinstance(value, float):
             value = f"{value:.4g}"

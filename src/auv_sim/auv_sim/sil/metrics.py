@@ -205,6 +205,8 @@ def metrics_from_log(log):
         reached=log.reached, complete=log.complete, input_bound=log.input_bound,
         sample_time=log.sample_time, solve_time=series["solve_time"], status=log.status)
     metrics["faults"] = log.faults.as_dict()
+    # Not a metric: what was retuned while it flew (a run with changes is not its preset as it is).
+    metrics["parameter_changes"] = [change.as_dict() for change in log.parameter_changes]
     metrics["wall_time_s"] = log.wall_time
     metrics["real_time_factor"] = metrics["simulated_time_s"] / log.wall_time if log.wall_time > 0 else None
     metrics["environment"] = log.environment   # not a metric: what a replay must match to match bit for bit

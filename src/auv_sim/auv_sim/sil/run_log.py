@@ -8,6 +8,7 @@ recording give their metrics through the same code. No Node lives here and nothi
 imports rclpy: serialized messages in (auv_msgs_py.ros.wire reads them), numpy out.
 """
 
+import json
 import math
 from dataclasses import dataclass, field
 
@@ -15,9 +16,11 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 
 from auv_msgs_py.core.frames import enu_to_ned
+from auv_msgs_py.core.tuning import ParameterChange
 from auv_msgs_py.ros.conversions import (
     DROP_PREFIX,
     FIRST_DROP_KEY,
+    PARAMETER_CHANGES_KEY,
     REFERENCE_KEY,
     REFERENCE_STAMP_KEY,
     BadMessage,
@@ -75,6 +78,8 @@ class RunLog:
     #                            starting, DDS discovery, every listener matched; 0 for the plain loop
     #                            and for a log rebuilt from a bag, which does not keep it)
     faults: Faults = field(default_factory=Faults)
+    # The parameters changed while it flew (auv_msgs_py.core.tuning.ParameterChange), in order.
+    parameter_changes: list = field(default_factory=list)
     stopped_by: int = None     # the signal (number) that stopped the run, if one did
     stop_ns: int = None        # the stamp the run's log ends at (its last sample)
     # Where the run was made (sil.provenance): this process's, or the recording's for a log rebuilt
@@ -109,6 +114,7 @@ class RunAssembler:
         self.faults = []                # (stamp, node, message) of every ERROR on /diagnostics
         self.fault_events = {}          # (kind, node, stamp, detail) -> values, in arrival order
         self.drop_reports = []          # (stamp, node, {(topic, reason): cumulative count}, first stamp)
+        self.parameter_changes = {}     # (stamp, node) -> [ParameterChange] the node took at that sample
         self._latest = None             # the newest odometry stamp, kept as it comes (asked for every spin)
         self._take_state = self._keyed(self.states, read_odometry)
         self._handlers = {
@@ -161,8 +167,12 @@ class RunAssembler:
                 drops = {tuple(key[len(DROP_PREFIX):].split(" | ", 1)): int(value)
                          for key, value in values.items() if key.startswith(DROP_PREFIX) and " | " in key}
                 first = int(values[FIRST_DROP_KEY]) if values.get(FIRST_DROP_KEY) else stamp
-            except (ValueError, KeyError):
+                changes = ([ParameterChange(**change) for change in json.loads(values[PARAMETER_CHANGES_KEY])]
+                           if PARAMETER_CHANGES_KEY in values else None)
+            except (ValueError, KeyError, TypeError):
                 continue                # not one of this project's records: nothing of it is taken
+            if changes:
+                self.parameter_changes.setdefault((stamp, entry.name), changes)
             if solve:
                 self.solver.setdefault(stamp, solve)
             if solved_for is not None:
@@ -264,6 +274,9 @@ class RunAssembler:
                 log.faults.add("solver_fallbacks", stamp * 1e-9, int(fallback))
                 log.faults.add("solver_restarts", stamp * 1e-9, int(restarted))
         self._add_reported(log.faults, stop)
+        # In the plain loop's order: at one sample guidance takes its changes before the controller.
+        log.parameter_changes = [change for (stamp, _), changes in sorted(self.parameter_changes.items())
+                                 if stamp <= stop for change in changes]
         final = [p for p in self.progress if p.stamp <= stop][-1]
         log.reached = [(index, stamp * 1e-9) for index, stamp in final.reached]
         log.complete = final.complete

@@ -13,20 +13,22 @@ from pathlib import Path
 
 import numpy as np
 
-from auv_guidance.core.los import LosParameters
+from auv_guidance.core.los import LosParameters, guidance_tuning
 from auv_guidance.core.mission import Mission
 from auv_guidance.core.mission_generator import read_mission
-from auv_mpc.core.controller import ControllerChoice
+from auv_mpc.core.controller import ControllerChoice, controller_tuning
 from auv_mpc.core.minimax import MpcParameters
 from auv_msgs_py.core.params import (
     ConfigError,
     Section,
     SilParameters,
     deep_merge,
+    flatten,
     load_parameter_file,
     package_config,
     read_timing,
 )
+from auv_msgs_py.core.tuning import read_schedule
 from auv_msgs_py.core.vehicle import Vehicle, VehicleParameters, vehicle_file
 from auv_sim.simulator.actuators import ActuatorParameters
 from auv_sim.simulator.current import CurrentParameters
@@ -56,6 +58,8 @@ class Scenario:
     controller: ControllerChoice
     t_max: float
     velocity_feedback: str = "measured"     # sil.velocity_feedback; "commanded": the authors' overwrite
+    # simulation.parameter_schedule: ScheduledChange entries, in time order (none: the preset as it is)
+    parameter_schedule: tuple = ()
 
     def plain_loop_only(self):
         """Why the ROS graph cannot fly this scenario (None: it can): the switches that only the plain
@@ -129,6 +133,8 @@ def load_scenario(preset, overrides=None):
     if t_max < sample_time:
         raise ConfigError(f"{path.stem}: simulation.t_max_s: expected at least one sample "
                           f"(sample_time_s = {sample_time:g} s), got {t_max!r}")
+    schedule = read_schedule(simulation.schedule("parameter_schedule", default=[]),
+                             f"{path.stem}: simulation.parameter_schedule")
     simulation.finish()
     sil = SilParameters.from_section(root.section("sil"))   # the graph's settings, used by the nodes
     if sil.velocity_feedback == "commanded" and controller.kind != "mpc":
@@ -140,10 +146,18 @@ def load_scenario(preset, overrides=None):
                           "enabled: true (the overwritten velocity is the command, so its change says nothing "
                           "of the forces on the vehicle)")
     root.finish()
+    if schedule:        # every change checked now, by the readers that will take it, as it will be taken
+        flat = flatten(parameters)
+        for tuning in (guidance_tuning(flat, sample_time, schedule),
+                       controller_tuning(flat, sample_time, input_bound, odometry.delay_samples, schedule)):
+            try:
+                tuning.check_schedule()
+            except ConfigError as exc:
+                raise ConfigError(f"{path.stem}: {exc}") from None
     return Scenario(name=path.stem, parameters=parameters, vehicle=vehicle, sample_time=sample_time,
                     input_bound=np.array(input_bound), integration_step=plant.integration_step,
                     initial_eta=plant.initial_eta, model_error=plant.model_error, actuators=plant.actuators,
                     current=plant.current,
                     odometry=odometry,
                     waves=waves, guidance=guidance, mission=mission, mpc=mpc, controller=controller,
-                    t_max=t_max, velocity_feedback=sil.velocity_feedback)
+                    t_max=t_max, velocity_feedback=sil.velocity_feedback, parameter_schedule=schedule)

@@ -15,16 +15,24 @@ commanded velocity nu_c (zero at the start, as the code's `u_`) in place of the 
 one, so its prediction and chi (eq. (20)'s C, D, g) are evaluated at nu_c, and after the
 plant's sample its velocity is overwritten with nu_c + dnu_0, the next nu_c. The
 positions and angles still come from the integration.
+
+`simulation.parameter_schedule` changes dynamic parameters during the run: each entry is taken at
+the first sample with t_k >= t_s, by guidance before its update and by the controller before its
+solve, through the same Tuning (auv_msgs_py.core.tuning) the nodes take a live or scheduled change
+with. Without a schedule nothing of it runs.
 """
 
 import time
 
 import numpy as np
 
-from auv_guidance.core.los import LosGuidance
+from auv_guidance.core.los import LosGuidance, guidance_tuning
+from auv_mpc.core.controller import controller_tuning, retuned
 from auv_msgs_py.core.bounds import state_out_of_bounds
 from auv_msgs_py.core.frames import as_measured, reference_as_published
+from auv_msgs_py.core.params import flatten
 from auv_msgs_py.core.vehicle import Vehicle
+from auv_msgs_py.ros.conversions import sample_ns
 from auv_sim.sil.run_log import RunLog
 from auv_sim.sil.scenario import Scenario
 from auv_sim.simulator.actuators import Actuators
@@ -54,8 +62,11 @@ def simulate(scenario: Scenario):
     steps = int(round(scenario.t_max / scenario.sample_time))
     # The authors' loop: the commanded velocity, given to the MPC and written into the plant.
     commanded = np.zeros(6) if scenario.velocity_feedback == "commanded" else None
+    tunings = _scheduled_tunings(scenario)
     started = time.perf_counter()
     for k in range(steps + 1):
+        if tunings:
+            controller = _take_changes(tunings, sample_ns(k, scenario.sample_time), guidance, controller, log)
         # The true state as the nodes see it after its trip through messages (what the log keeps),
         # and what the controllers get of it (navigation errors, if any).
         eta, nu = as_measured(plant.eta, plant.nu)
@@ -105,3 +116,26 @@ def simulate(scenario: Scenario):
     log.complete = guidance.complete
     log.wall_time = time.perf_counter() - started
     return log
+
+
+def _scheduled_tunings(scenario):
+    """(guidance's, the controller's) Tunings of the scenario's parameter schedule; None without one."""
+    if not scenario.parameter_schedule:
+        return None
+    parameters = flatten(scenario.parameters)
+    return (guidance_tuning(parameters, scenario.sample_time, scenario.parameter_schedule),
+            controller_tuning(parameters, scenario.sample_time, scenario.input_bound,
+                              scenario.odometry.delay_samples, scenario.parameter_schedule))
+
+
+def _take_changes(tunings, stamp_ns, guidance, controller, log):
+    """The schedule's changes due at this sample, taken as the nodes take them; the controller to fly on."""
+    los_tuning, mpc_tuning = tunings
+    los, changes = los_tuning.take(stamp_ns)
+    if los is not None:
+        guidance.retune(los)
+    parsed, controller_changes = mpc_tuning.take(stamp_ns)
+    if parsed is not None:
+        controller = retuned(controller, parsed, controller_changes)
+    log.parameter_changes.extend(changes + controller_changes)
+    return controller

@@ -1,0 +1,427 @@
+"""`auv-sil param list|get|set`: what `ros2 param list|get|set` do, for the user whose ROS 2
+comes from PyPI (no ros2 CLI), over a node's standard parameter services
+(rclpy.parameter_client.AsyncParameterClient).
+
+`connect` finds the node on its ROS domain and yields a `Remote`; each request is a function
+of it that returns what the node answered, or raises: a ConfigError naming the parameter or
+the value (an unknown name, a value not of the declared type: exit status 2 on the command
+line), or NodeNotFound naming the node and the domain (no such node, or it did not answer,
+within the timeout: exit status 1). A value to set is read as YAML, as `ros2 param set` reads
+it, then converted to the type the node declared (2 for a double is 2.0, [1, 2] for a double
+array is [1.0, 2.0]); whether the node takes it is the node's to say (`SetParametersResult`).
+The `*_text` functions give the lines `ros2 param` prints.
+"""
+
+import os
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import rclpy
+import yaml
+from rcl_interfaces.msg import ParameterType
+from rclpy.exceptions import NameValidationException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter, get_parameter_value, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_full_topic_name import validate_full_topic_name
+from rclpy.validate_namespace import validate_namespace
+from rclpy.validate_node_name import validate_node_name
+
+from auv_msgs_py.core.params import ConfigError
+from auv_msgs_py.ros.dds import use_sil_dds
+
+DISCOVERY_TIMEOUT_S = 10.0
+CLIENT_NODE = "_auv_sil_param"      # the client's node, hidden (a leading underscore), + the process id
+POLL_S = 0.05
+
+# ros2param's names of the types (`ros2 param describe`, `ros2 param list --param-type`).
+TYPE_NAMES = {
+    ParameterType.PARAMETER_NOT_SET: "not set",
+    ParameterType.PARAMETER_BOOL: "boolean",
+    ParameterType.PARAMETER_INTEGER: "integer",
+    ParameterType.PARAMETER_DOUBLE: "double",
+    ParameterType.PARAMETER_STRING: "string",
+    ParameterType.PARAMETER_BYTE_ARRAY: "byte array",
+    ParameterType.PARAMETER_BOOL_ARRAY: "boolean array",
+    ParameterType.PARAMETER_INTEGER_ARRAY: "integer array",
+    ParameterType.PARAMETER_DOUBLE_ARRAY: "double array",
+    ParameterType.PARAMETER_STRING_ARRAY: "string array",
+}
+# `ros2 param get`'s label of each type's value.
+VALUE_LABELS = {
+    ParameterType.PARAMETER_BOOL: "Boolean value is:",
+    ParameterType.PARAMETER_INTEGER: "Integer value is:",
+    ParameterType.PARAMETER_DOUBLE: "Double value is:",
+    ParameterType.PARAMETER_STRING: "String value is:",
+    ParameterType.PARAMETER_BYTE_ARRAY: "Byte values are:",
+    ParameterType.PARAMETER_BOOL_ARRAY: "Boolean values are:",
+    ParameterType.PARAMETER_INTEGER_ARRAY: "Integer values are:",
+    ParameterType.PARAMETER_DOUBLE_ARRAY: "Double values are:",
+    ParameterType.PARAMETER_STRING_ARRAY: "String values are:",
+}
+
+
+class NodeNotFound(ConfigError):
+    """No node of that name answered on the domain within the timeout; the message names both."""
+
+
+@dataclass
+class Remote:
+    """A node found on a ROS domain, and the client that talks to its parameter services.
+
+    Attributes
+    ----------
+    name : str
+        The node's fully qualified name ('/mpc').
+    domain_id : int
+        The ROS domain it was found on.
+    timeout : float
+        Seconds each request waits for the node's answer.
+    client : rclpy.parameter_client.AsyncParameterClient
+        The parameter client, on this process's own node.
+    executor : rclpy.executors.Executor
+        The executor that spins the client's node until an answer comes.
+    """
+
+    name: str
+    domain_id: int
+    timeout: float
+    client: AsyncParameterClient
+    executor: SingleThreadedExecutor
+
+
+def node_name(text):
+    """A node's fully qualified name, checked by rcl's rules before any node exists.
+
+    Parameters
+    ----------
+    text : str
+        'mpc' or '/mpc'; a relative name is in the root namespace, as the graph's nodes are.
+
+    Returns
+    -------
+    str
+        The fully qualified name ('/mpc').
+
+    Raises
+    ------
+    ConfigError
+        `text` is not a node name; the message names it, with rcl's reason.
+    """
+    full = text if text.startswith("/") else f"/{text}"
+    namespace, _, name = full.rpartition("/")
+    try:
+        validate_namespace(namespace or "/")
+        validate_node_name(name)
+        validate_full_topic_name(full)      # a fully qualified node name is one ('//mpc' is not)
+    except NameValidationException as exc:
+        # rcl's reason, less its 'Invalid node name: ' (and 'topic' where the full name's check said it)
+        reason = str(exc).splitlines()[0].split(": ", 1)[-1].rstrip(":").replace("topic name", "node name")
+        raise ConfigError(f"NODE: expected a ROS 2 node name, got {text!r} ({reason})") from None
+    return full
+
+
+@contextmanager
+def connect(node, domain_id=None, timeout=DISCOVERY_TIMEOUT_S):
+    """Find `node` on the domain and yield a Remote to send it requests; ROS is shut down after.
+
+    Parameters
+    ----------
+    node : str
+        The node's name, as `node_name` takes it.
+    domain_id : int, optional
+        The ROS_DOMAIN_ID; None: the environment's.
+    timeout : float
+        Seconds to wait for the node and its parameter services, then for each answer.
+
+    Yields
+    ------
+    Remote
+
+    Raises
+    ------
+    ConfigError
+        `node` is not a node name.
+    NodeNotFound
+        The node, or its parameter services, did not appear within `timeout`.
+    """
+    full = node_name(node)
+    use_sil_dds()           # this process's participant joins the graph's DDS settings (auv_msgs_py.ros.dds)
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
+    local = executor = None
+    try:
+        local = Node(f"{CLIENT_NODE}_{os.getpid()}", context=context, start_parameter_services=False)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(local)
+        remote = Remote(full, context.get_domain_id(), timeout, AsyncParameterClient(local, full), executor)
+        _wait_for(remote, local)
+        yield remote
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if local is not None:
+            local.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def _wait_for(remote, local):
+    """Spin until the node is in the graph and its parameter services are matched; NodeNotFound after the timeout."""
+    namespace, _, name = remote.name.rpartition("/")
+    deadline = time.monotonic() + remote.timeout
+    while True:
+        present = (name, namespace or "/") in local.get_node_names_and_namespaces()
+        if present and remote.client.services_are_ready():
+            return
+        if time.monotonic() >= deadline:
+            break
+        remote.executor.spin_once(timeout_sec=POLL_S)
+    if present:
+        raise NodeNotFound(f"node {remote.name} is on ROS domain {remote.domain_id}, but its parameter services "
+                           f"did not appear within {remote.timeout:g} s")
+    raise NodeNotFound(f"no node {remote.name} on ROS domain {remote.domain_id} within {remote.timeout:g} s "
+                       f"(is the graph running there? `auv-sil run --domain-id {remote.domain_id}`; "
+                       "its nodes are plant, guidance and mpc)")
+
+
+def _answer(remote, future, request):
+    """The response of a request's future, once the node has answered; NodeNotFound after the timeout."""
+    remote.executor.spin_until_future_complete(future, timeout_sec=remote.timeout)
+    if not future.done():
+        future.cancel()
+        raise NodeNotFound(f"node {remote.name} on ROS domain {remote.domain_id} did not answer {request} "
+                           f"within {remote.timeout:g} s")
+    if future.exception() is not None:
+        raise NodeNotFound(f"node {remote.name} on ROS domain {remote.domain_id}: {request} failed: "
+                           f"{future.exception()}")
+    return future.result()
+
+
+def _unknown(remote, name):
+    return ConfigError(f"{name}: no such parameter on node {remote.name} "
+                       f"(`auv-sil param list {remote.name}` lists them)")
+
+
+def list_parameters(remote):
+    """Every parameter name the node has declared, sorted (`ros2 param list NODE`).
+
+    Parameters
+    ----------
+    remote : Remote
+
+    Returns
+    -------
+    list of str
+    """
+    response = _answer(remote, remote.client.list_parameters(), "list_parameters")
+    return sorted(response.result.names)
+
+
+def describe_parameters(remote, names):
+    """The node's descriptors of `names` (type, description, read-only, ranges), in that order.
+
+    Parameters
+    ----------
+    remote : Remote
+    names : list of str
+
+    Returns
+    -------
+    list of rcl_interfaces.msg.ParameterDescriptor
+
+    Raises
+    ------
+    ConfigError
+        A name the node has not declared (it answers none of them then), naming the first.
+    """
+    if not names:
+        return []
+    descriptors = _answer(remote, remote.client.describe_parameters(list(names)), "describe_parameters").descriptors
+    if len(descriptors) != len(names):
+        known = set(list_parameters(remote))
+        raise _unknown(remote, next((n for n in names if n not in known), names[0]))
+    return list(descriptors)
+
+
+def get_parameter(remote, name):
+    """The parameter's value, as the node holds it now.
+
+    Parameters
+    ----------
+    remote : Remote
+    name : str
+        The dotted name ('mpc.q').
+
+    Returns
+    -------
+    rcl_interfaces.msg.ParameterValue
+
+    Raises
+    ------
+    ConfigError
+        The node has declared no parameter `name`.
+    """
+    values = _answer(remote, remote.client.get_parameters([name]), "get_parameters").values
+    if len(values) != 1:
+        raise _unknown(remote, name)
+    return values[0]
+
+
+def parse_value(name, text, declared_type):
+    """A value given as text, read as YAML (as `ros2 param set` does) and converted to `declared_type`.
+
+    An integer for a double becomes a float, a list of integers for a double array a list of
+    floats; a string parameter takes the text as given when YAML reads another scalar ('5',
+    'true'). A parameter declared without a type gets the type YAML gives, as with `ros2 param set`.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name (for the Parameter and the message).
+    text : str
+        The value as given on the command line.
+    declared_type : int
+        The descriptor's type (rcl_interfaces.msg.ParameterType).
+
+    Returns
+    -------
+    rclpy.parameter.Parameter
+
+    Raises
+    ------
+    ConfigError
+        The value is not of the declared type; the message names the parameter, the type and the value.
+    """
+    if declared_type == ParameterType.PARAMETER_NOT_SET:
+        return Parameter(name, value=parameter_value_to_python(get_parameter_value(text)))
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        value = text
+    converted = _converted(value, text, declared_type)
+    if converted is None:
+        type_name = TYPE_NAMES.get(declared_type, str(declared_type))
+        article = "an" if type_name[0] in "aeiou" else "a"
+        raise ConfigError(f"{name}: expected {article} {type_name} (the parameter's declared type), got {text!r}")
+    return Parameter(name, Parameter.Type(declared_type), converted)
+
+
+def _number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _converted(value, text, declared_type):
+    """`value` as a Python value of `declared_type`, None if it is not one."""
+    items = value if isinstance(value, list) else None
+    if declared_type == ParameterType.PARAMETER_BOOL:
+        return value if isinstance(value, bool) else None
+    if declared_type == ParameterType.PARAMETER_INTEGER:
+        return value if isinstance(value, int) and not isinstance(value, bool) else None
+    if declared_type == ParameterType.PARAMETER_DOUBLE:
+        return float(value) if _number(value) else None
+    if declared_type == ParameterType.PARAMETER_STRING:
+        return value if isinstance(value, str) else None if isinstance(value, (list, dict)) else text
+    if items is None:
+        return None
+    if declared_type == ParameterType.PARAMETER_BOOL_ARRAY and all(isinstance(v, bool) for v in items):
+        return items
+    if declared_type == ParameterType.PARAMETER_INTEGER_ARRAY and all(
+            isinstance(v, int) and not isinstance(v, bool) for v in items):
+        return items
+    if declared_type == ParameterType.PARAMETER_DOUBLE_ARRAY and all(_number(v) for v in items):
+        return [float(v) for v in items]
+    if declared_type == ParameterType.PARAMETER_STRING_ARRAY and all(isinstance(v, str) for v in items):
+        return items
+    if declared_type == ParameterType.PARAMETER_BYTE_ARRAY and all(
+            isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 255 for v in items):
+        return [bytes([v]) for v in items]
+    return None
+
+
+def set_parameter(remote, name, text):
+    """Set one parameter from its text (`parse_value`, against the type the node describes).
+
+    Parameters
+    ----------
+    remote : Remote
+    name : str
+        The dotted name ('mpc.q').
+    text : str
+        The value, YAML ('[5, 5, 5, 1, 1, 1]').
+
+    Returns
+    -------
+    rcl_interfaces.msg.SetParametersResult
+        What the node said: `successful`, and its `reason` (why it refused: read-only, out of
+        range, what its on-set callback says).
+
+    Raises
+    ------
+    ConfigError
+        The node has declared no parameter `name`, or the value is not of its type.
+    """
+    descriptor, = describe_parameters(remote, [name])
+    parameter = parse_value(name, text, descriptor.type)
+    return _answer(remote, remote.client.set_parameters([parameter]), "set_parameters").results[0]
+
+
+def value_text(value):
+    """The line `ros2 param get` prints for a value ('Double value is: 0.5', 'Double values are: [...]').
+
+    Parameters
+    ----------
+    value : rcl_interfaces.msg.ParameterValue
+
+    Returns
+    -------
+    str
+    """
+    if value.type not in VALUE_LABELS:
+        return "Parameter not set."
+    python = parameter_value_to_python(value)
+    return f"{VALUE_LABELS[value.type]} {list(python) if isinstance(python, (list, tuple)) else python}"
+
+
+def set_result_text(result):
+    """The line `ros2 param set` prints for the node's answer ('Set parameter successful',
+    'Setting parameter failed: <the node's reason>').
+
+    Parameters
+    ----------
+    result : rcl_interfaces.msg.SetParametersResult
+
+    Returns
+    -------
+    str
+    """
+    text = "Set parameter successful" if result.successful else "Setting parameter failed"
+    return f"{text}: {result.reason}" if result.reason else text
+
+
+def descriptor_text(descriptor):
+    """A parameter's descriptor as `ros2 param describe` prints it, its read-only flag always stated.
+
+    Parameters
+    ----------
+    descriptor : rcl_interfaces.msg.ParameterDescriptor
+
+    Returns
+    -------
+    str
+        Its lines: name, type, description, constraints (read-only, range, additional constraints).
+    """
+    lines = [f"Parameter name: {descriptor.name}", f"  Type: {TYPE_NAMES.get(descriptor.type, descriptor.type)}"]
+    if descriptor.description:
+        lines.append(f"  Description: {descriptor.description}")
+    lines += ["  Constraints:", f"    Read only: {'true' if descriptor.read_only else 'false'}"]
+    ranges = [*descriptor.floating_point_range, *descriptor.integer_range]
+    if ranges:
+        lines += [f"    Min value: {ranges[0].from_value}", f"    Max value: {ranges[0].to_value}"]
+        if ranges[0].step:
+            lines.append(f"    Step: {ranges[0].step}")
+    if descriptor.additional_constraints:
+        lines.append(f"    Additional constraints: {descriptor.additional_constraints}")
+    return "\n".join(lines)

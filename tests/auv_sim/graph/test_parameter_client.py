@@ -1,0 +1,288 @@
+"""`auv-sil param list|get|set` against the graph's nodes, over their standard parameter services.
+
+The nodes run in this process, on the test's domain, in a context and executor of their own
+(spun by a thread); the plant holds t_0 (more odometry subscribers asked for than there are), so
+no loop runs and every parameter keeps the value the `paper` preset gives it. The command line
+runs in-process (`auv_sim.cli.main`, a context of its own) or, where the exit status of the
+process is what is checked, as a subprocess.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType, ParameterValue, SetParametersResult
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+
+from auv_guidance.guidance_node import GuidanceNode
+from auv_mpc.mpc_node import MpcNode
+from auv_msgs_py.core.params import ConfigError
+from auv_msgs_py.ros.parameters import describe
+from auv_sim.cli import EXIT_BAD_INPUT, EXIT_COMPLETE, EXIT_INCOMPLETE, EXIT_SIGNAL_BASE, PARAM_TIMEOUT_S, main
+from auv_sim.graph.bringup import ros_parameters
+from auv_sim.graph.parameter_client import (
+    DISCOVERY_TIMEOUT_S,
+    descriptor_text,
+    node_name,
+    parse_value,
+    set_result_text,
+    value_text,
+)
+from auv_sim.plant_node import PlantNode
+from auv_sim.sil.scenario import load_scenario
+
+AUV_SIL = os.path.join(os.path.dirname(sys.executable), "auv-sil")
+
+
+@pytest.fixture
+def graph_nodes(domain_id):
+    """The plant, guidance and MPC nodes spinning in-process on the test's domain, the loop held at t_0."""
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
+    executor = SingleThreadedExecutor(context=context)
+    nodes, stop = {}, threading.Event()
+    thread = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
+    try:
+        # More odometry subscribers than the graph will ever have: the plant holds t_0.
+        nodes["plant"] = PlantNode(context=context, parameter_overrides=[Parameter("sil.min_subscribers", value=1000)])
+        nodes["guidance"] = GuidanceNode(context=context)
+        nodes["mpc"] = MpcNode(context=context)
+        for node in nodes.values():
+            executor.add_node(node)
+        thread.start()
+        yield nodes
+    finally:
+        stop.set()
+        if thread.is_alive():
+            thread.join(timeout=10)
+        for node in nodes.values():
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+
+
+def param(capsys, domain_id, *argv):
+    """`auv-sil param ...` in-process on the domain: (exit status, stdout, stderr)."""
+    status = main(["param", *argv, "--domain-id", str(domain_id)])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def paper_value(name):
+    """The `paper` preset's value of a parameter, typed as the nodes declare it."""
+    return ros_parameters(load_scenario("paper"))[name]
+
+
+def test_list_prints_each_of_the_nodes_parameters_sorted_one_a_line(graph_nodes, domain_id, capsys):
+    status, out, err = param(capsys, domain_id, "list", "mpc")
+    assert status == EXIT_COMPLETE, err
+    lines = out.splitlines()
+    assert all(line.startswith("  ") for line in lines)        # as `ros2 param list /mpc` prints them
+    names = [line.strip() for line in lines]
+    assert names == sorted(names)
+    assert {"mpc.q", "mpc.r", "mpc.d_bar", "sample_time_s", "input_bound", "use_sim_time"} <= set(names)
+    assert set(names) == set(graph_nodes["mpc"].list_parameters([], 0).names)
+    status, out, err = param(capsys, domain_id, "list", "/guidance")
+    assert status == EXIT_COMPLETE, err
+    assert "  guidance.circle_of_acceptance_m" in out.splitlines() and "  mpc.q" not in out.splitlines()
+
+
+def test_list_describe_gives_each_parameters_type_read_only_flag_and_description(graph_nodes, domain_id, capsys):
+    status, out, err = param(capsys, domain_id, "list", "mpc", "--describe")
+    assert status == EXIT_COMPLETE, err
+    blocks = {}             # name: the block's lines
+    for line in out.splitlines():
+        if line.startswith("Parameter name: "):
+            lines = blocks[line.removeprefix("Parameter name: ")] = []
+        lines.append(line)
+    assert set(blocks) == set(graph_nodes["mpc"].list_parameters([], 0).names)
+    q = blocks["mpc.q"]
+    assert q[1:4] == ["  Type: double array", f"  Description: {describe('mpc.q')}", "  Constraints:"]
+    assert q[4] in ("    Read only: true", "    Read only: false")
+    sample_time = blocks["sample_time_s"]
+    assert "  Type: double" in sample_time and "    Read only: true" in sample_time
+    assert any(line.startswith("    Min value: ") for line in sample_time)
+    assert "  Type: integer" in blocks["mpc.horizon"]
+    assert "  Type: string" in blocks["mpc.solver"]
+    assert "  Type: boolean" in blocks["controller.observer.enabled"]
+
+
+@pytest.mark.parametrize("node, name, label", [
+    ("mpc", "mpc.q", "Double values are:"),
+    ("/mpc", "sample_time_s", "Double value is:"),
+    ("mpc", "mpc.horizon", "Integer value is:"),
+    ("mpc", "mpc.solver", "String value is:"),
+    ("mpc", "controller.observer.enabled", "Boolean value is:"),
+    ("guidance", "guidance.circle_of_acceptance_m", "Double value is:"),
+    ("plant", "waves.seed", "Integer value is:"),
+])
+def test_get_prints_the_value_the_preset_gives_as_ros2_param_get_does(graph_nodes, domain_id, capsys, node, name,
+                                                                       label):
+    status, out, err = param(capsys, domain_id, "get", node, name)
+    assert status == EXIT_COMPLETE, err
+    assert out == f"{label} {paper_value(name)}\n"
+
+
+def test_set_of_a_read_only_parameter_exits_2_with_the_nodes_reason(graph_nodes, domain_id, capsys):
+    status, out, err = param(capsys, domain_id, "set", "mpc", "sample_time_s", "0.2")
+    assert status == EXIT_BAD_INPUT
+    assert out == ""
+    assert err == "Setting parameter failed: Trying to set a read-only parameter: sample_time_s.\n"
+    assert graph_nodes["mpc"].get_parameter("sample_time_s").value == paper_value("sample_time_s")
+
+
+@pytest.mark.parametrize("verb", [["get"], ["set"]])
+def test_an_unknown_parameter_exits_2_naming_it(graph_nodes, domain_id, capsys, verb):
+    value = ["1.0"] if verb == ["set"] else []
+    status, out, err = param(capsys, domain_id, *verb, "mpc", "mpc.no_such_weight", *value)
+    assert status == EXIT_BAD_INPUT and out == ""
+    assert err == ("auv-sil: error: mpc.no_such_weight: no such parameter on node /mpc "
+                   "(`auv-sil param list /mpc` lists them)\n")
+
+
+def test_a_value_not_of_the_declared_type_exits_2_before_it_is_sent(graph_nodes, domain_id, capsys):
+    status, out, err = param(capsys, domain_id, "set", "mpc", "mpc.horizon", "3.5")
+    assert status == EXIT_BAD_INPUT and out == ""
+    assert err == "auv-sil: error: mpc.horizon: expected an integer (the parameter's declared type), got '3.5'\n"
+    assert graph_nodes["mpc"].get_parameter("mpc.horizon").value == paper_value("mpc.horizon")
+
+
+# The next two need the nodes' dynamic parameters (mpc.q, mpc.r, ... writable, checked by the
+# node's on-set callback); until then mpc.q is read-only and the first fails.
+def test_set_of_a_dynamic_parameter_takes_the_value_converted_to_its_type(graph_nodes, domain_id, capsys):
+    status, out, err = param(capsys, domain_id, "set", "mpc", "mpc.q", "[5, 5, 5, 1, 1, 1]")   # integers: doubles
+    assert status == EXIT_COMPLETE, err
+    assert out == "Set parameter successful\n"
+    status, out, err = param(capsys, domain_id, "get", "mpc", "mpc.q")
+    assert status == EXIT_COMPLETE, err
+    assert out == "Double values are: [5.0, 5.0, 5.0, 1.0, 1.0, 1.0]\n"
+
+
+def test_set_of_a_value_the_node_refuses_exits_2_with_its_reason(graph_nodes, domain_id, capsys):
+    status, out, err = param(capsys, domain_id, "set", "mpc", "mpc.r", "[0, 0, 0, 0, 0, 0]")
+    assert status == EXIT_BAD_INPUT and out == ""
+    assert err.startswith("Setting parameter failed: ") and "mpc.r" in err and err.count("\n") == 1, err
+    assert list(graph_nodes["mpc"].get_parameter("mpc.r").value) == paper_value("mpc.r")
+
+
+def test_a_node_that_is_not_there_exits_1_within_the_timeout_naming_it_and_the_domain(domain_id):
+    started = time.monotonic()
+    done = subprocess.run([AUV_SIL, "param", "get", "mpc", "mpc.q", "--domain-id", str(domain_id), "--timeout", "2"],
+                          env=dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM"), capture_output=True, text=True,
+                          timeout=60)
+    elapsed = time.monotonic() - started
+    assert done.returncode == EXIT_INCOMPLETE, done.stderr
+    assert done.stdout == ""
+    assert done.stderr.startswith(f"auv-sil: error: no node /mpc on ROS domain {domain_id} within 2 s"), done.stderr
+    assert "Traceback" not in done.stderr and done.stderr.count("\n") == 1
+    assert 2.0 <= elapsed < 2.0 + 15.0         # the wait, and the interpreter's and rclpy's start under load
+
+
+def test_a_closed_output_ends_the_command_without_a_traceback(graph_nodes, domain_id):
+    process = subprocess.Popen([AUV_SIL, "param", "list", "mpc", "--describe", "--domain-id", str(domain_id)],
+                               env=dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM"), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    process.stdout.close()          # `| head` that has read all it wanted, before the first line
+    try:
+        err = process.stderr.read()
+        assert process.wait(timeout=60) == EXIT_SIGNAL_BASE + signal.SIGPIPE     # as a tool SIGPIPE ends
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+
+
+@pytest.fixture
+def no_ros(monkeypatch):
+    """rclpy.init and Node made to fail the test: a refusal must come before ROS starts."""
+    def started(*args, **kwargs):
+        raise AssertionError("ROS was started before the input was refused")
+    monkeypatch.setattr(rclpy, "init", started)
+    monkeypatch.setattr(Node, "__init__", started)
+
+
+@pytest.mark.parametrize("argv, named", [
+    (["list", "1mpc"], "NODE: expected a ROS 2 node name, got '1mpc' (node name must not start with a number)"),
+    (["get", "mpc/", "mpc.q"], "NODE: expected a ROS 2 node name, got 'mpc/' (node name must not be empty)"),
+    (["get", "//mpc", "mpc.q"], "NODE: expected a ROS 2 node name, got '//mpc'"),
+    (["set", "mpc", "mpc.q", "1", "--timeout", "0"], "--timeout: expected a positive number of seconds, got 0"),
+])
+def test_a_bad_node_name_or_timeout_is_refused_before_ros_starts(no_ros, capsys, argv, named):
+    assert main(["param", *argv]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert err.startswith("auv-sil: error: ") and named in err and err.count("\n") == 1, err
+
+
+def test_the_command_lines_default_timeout_is_the_clients():
+    assert PARAM_TIMEOUT_S == DISCOVERY_TIMEOUT_S
+    assert node_name("mpc") == node_name("/mpc") == "/mpc"
+
+
+# The conversions and the printed lines, without ROS.
+
+@pytest.mark.parametrize("text, declared, expected", [
+    ("2", ParameterType.PARAMETER_DOUBLE, 2.0),
+    ("0.5", ParameterType.PARAMETER_DOUBLE, 0.5),
+    ("[5, 5, 5, 1, 1, 1]", ParameterType.PARAMETER_DOUBLE_ARRAY, [5.0, 5.0, 5.0, 1.0, 1.0, 1.0]),
+    ("[1, 2.5]", ParameterType.PARAMETER_DOUBLE_ARRAY, [1.0, 2.5]),
+    ("[]", ParameterType.PARAMETER_DOUBLE_ARRAY, []),
+    ("12", ParameterType.PARAMETER_INTEGER, 12),
+    ("true", ParameterType.PARAMETER_BOOL, True),
+    ("daqp", ParameterType.PARAMETER_STRING, "daqp"),
+    ("5", ParameterType.PARAMETER_STRING, "5"),                     # the text as given
+    ("/tmp/m.yaml", ParameterType.PARAMETER_STRING, "/tmp/m.yaml"),
+    ("''", ParameterType.PARAMETER_STRING, ""),
+    ("[1, 2]", ParameterType.PARAMETER_INTEGER_ARRAY, [1, 2]),
+    ("[a, b]", ParameterType.PARAMETER_STRING_ARRAY, ["a", "b"]),
+    ("[true, false]", ParameterType.PARAMETER_BOOL_ARRAY, [True, False]),
+    ("3", ParameterType.PARAMETER_NOT_SET, 3),                      # no declared type: what YAML gives
+])
+def test_a_value_is_read_as_yaml_and_converted_to_the_declared_type(text, declared, expected):
+    parameter = parse_value("p", text, declared)
+    assert parameter.name == "p"
+    assert parameter.type_ == (Parameter.Type(declared) if declared else Parameter.Type.INTEGER)
+    assert parameter.value == expected and type(parameter.value) is type(expected)
+
+
+@pytest.mark.parametrize("text, declared, type_name", [
+    ("abc", ParameterType.PARAMETER_DOUBLE_ARRAY, "a double array"),
+    ("true", ParameterType.PARAMETER_DOUBLE, "a double"),
+    ("3.5", ParameterType.PARAMETER_INTEGER, "an integer"),
+    ("1", ParameterType.PARAMETER_BOOL, "a boolean"),
+    ("[1, true]", ParameterType.PARAMETER_DOUBLE_ARRAY, "a double array"),
+    ("[a, b]", ParameterType.PARAMETER_STRING, "a string"),
+    ("{a: 1}", ParameterType.PARAMETER_DOUBLE, "a double"),
+    ("[1, 2", ParameterType.PARAMETER_DOUBLE_ARRAY, "a double array"),    # not YAML: the text, not an array
+])
+def test_a_value_not_of_the_declared_type_is_refused_naming_it(text, declared, type_name):
+    with pytest.raises(ConfigError) as refused:
+        parse_value("mpc.q", text, declared)
+    assert str(refused.value) == f"mpc.q: expected {type_name} (the parameter's declared type), got {text!r}"
+
+
+def test_the_printed_lines_are_ros2_params():
+    assert value_text(ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.5)) == "Double value is: 0.5"
+    assert value_text(ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[1.0, 2.5])) == (
+        "Double values are: [1.0, 2.5]")
+    assert value_text(ParameterValue(type=ParameterType.PARAMETER_INTEGER_ARRAY, integer_array_value=[1, 2])) == (
+        "Integer values are: [1, 2]")
+    assert value_text(ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="osqp")) == (
+        "String value is: osqp")
+    assert value_text(ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=True)) == "Boolean value is: True"
+    assert value_text(ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=10)) == "Integer value is: 10"
+    assert value_text(ParameterValue()) == "Parameter not set."
+    assert set_result_text(SetParametersResult(successful=True)) == "Set parameter successful"
+    assert set_result_text(SetParametersResult(successful=False, reason="mpc.r: no")) == (
+        "Setting parameter failed: mpc.r: no")
+    assert descriptor_text(ParameterDescriptor(name="mpc.q", type=ParameterType.PARAMETER_DOUBLE_ARRAY,
+                                               description="weights", read_only=False)) == (
+        "Parameter name: mpc.q\n  Type: double array\n  Description: weights\n  Constraints:\n    Read only: false")
