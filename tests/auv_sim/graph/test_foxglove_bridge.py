@@ -36,6 +36,7 @@ from auv_sim.graph.foxglove_bridge import (
 )
 from auv_sim.recording.bag import message_definition
 from auv_sim.sil.scenario import load_scenario
+from auv_sim.sil.simulation import simulate
 
 SUBPROTOCOL = "foxglove.sdk.v1"         # what foxglove-sdk 0.30 accepts (Sec-WebSocket-Protocol)
 MESSAGE_DATA = 0x01                     # binary opcode: subscription id (u32), log time (u64), payload
@@ -343,7 +344,7 @@ def long_mission(tmp_path):
 def run_with_parameter_client(script, domain_id, mission, processes=False, bag_directory=None):
     """Run the paper preset on `mission` with a live view; `script(session)` talks to it from a
     thread, once the three nodes' parameters are listed, and the run is stopped when it returns.
-    What the script returned, and the parameters first listed."""
+    What the script returned, the parameters first listed, and the run's log."""
     scenario = load_scenario("paper", {"guidance": {"mission_file": str(mission)},
                                        "simulation": {"t_max_s": 5000.0}})
     live = LiveServer(port=0)
@@ -381,7 +382,7 @@ def run_with_parameter_client(script, domain_id, mission, processes=False, bag_d
     if "failure" in outcome:
         raise outcome["failure"]
     assert not log.complete             # stopped by the test, mid-mission
-    return outcome["result"], outcome["listed"]
+    return outcome["result"], outcome["listed"], log
 
 
 @pytest.mark.parametrize("processes, recorded", [(False, True), (True, False)],
@@ -393,7 +394,7 @@ def test_a_runs_parameters_are_listed_with_the_presets_values_and_a_read_only_on
         answer = session.set_parameters([{"name": "/mpc.sample_time_s", "value": 0.2}])
         return answer, session.errors(), session.updated_to("/mpc.sample_time_s", 0.1)
 
-    (answer, errors, followed), listed = run_with_parameter_client(
+    (answer, errors, followed), listed, _ = run_with_parameter_client(
         script, domain_id, long_mission, processes, tmp_path / "bag" if recorded else None)
     preset = flatten(load_scenario("paper").parameters)
     assert listed["/mpc.mpc.q"] == {"name": "/mpc.mpc.q", "type": "float64_array", "value": preset["mpc.q"]}
@@ -418,8 +419,15 @@ def test_the_mpcs_weights_set_mid_run_are_what_it_then_holds(domain_id, long_mis
         time.sleep(0.5)                 # some samples flown with it
         return answer, errors, session.updated_to("/mpc.mpc.q", new_q), session.get(["/mpc.mpc.q"])
 
-    (answer, errors, followed, later), _ = run_with_parameter_client(script, domain_id, long_mission)
+    (answer, errors, followed, later), _, log = run_with_parameter_client(script, domain_id, long_mission)
     assert not errors, errors
     assert answer["/mpc.mpc.q"]["value"] == new_q
     assert followed
     assert later["/mpc.mpc.q"]["value"] == new_q
+    # And the MPC flew with it from one sample on: what the same change scheduled there flies.
+    [change] = log.parameter_changes
+    assert (change.node, change.name, change.new) == ("mpc", "mpc.q", new_q)
+    scheduled = simulate(load_scenario("paper", {"guidance": {"mission_file": str(long_mission)}, "simulation": {
+        "t_max_s": log.time[-1], "parameter_schedule": [{"t_s": change.time_s, "set": {"mpc.q": new_q}}]}}))
+    assert len(scheduled.eta) == len(log.eta)
+    np.testing.assert_allclose(np.array(log.eta), np.array(scheduled.eta), rtol=0, atol=1e-9)

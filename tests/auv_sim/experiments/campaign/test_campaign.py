@@ -26,6 +26,7 @@ from auv_sim.experiments.campaign.runs import (
     flatten_metrics,
     is_wall_clock,
     plan_runs,
+    run_id,
 )
 from auv_sim.experiments.campaign.sampling import draw_samples
 from auv_sim.experiments.campaign.spec import load_spec
@@ -402,3 +403,11 @@ def test_an_audit_leaves_out_rows_only_the_plain_loop_flies():
     assert audit_rows([{"variant": "oracle", "sample": 0}], planned, 1, seed=1, report=said.append) == []
     assert said == ["audit: 1 row(s) of variants only the plain loop flies (controller.oracle, "
                     "sil.velocity_feedback: commanded) left out"]
+
+
+def test_an_empty_parameter_schedule_keeps_the_run_ids_campaigns_were_made_with():
+    # The presets declare `simulation.parameter_schedule: []`; rows made before it existed must resume.
+    schedule = [{"t_s": 30.0, "set": {"mpc.q": [20.0, 20.0, 20.0, 1.0, 1.0, 1.0]}}]
+    assert run_id("paper", {}) == run_id("paper", {"simulation.parameter_schedule": []})
+    assert run_id("paper", {}) != run_id("paper", {"simulation.parameter_schedule": schedule})
+    assert "parameter_changes" not in flatten_metrics({"parameter_changes": [{"time_s": 30.0}], "x": 1.0})

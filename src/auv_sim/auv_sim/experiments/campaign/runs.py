@@ -71,6 +71,8 @@ def flatten_metrics(metrics):
     for key, value in metrics.items():
         if key == "environment":
             columns.update(environment_columns(value))
+        elif key == "parameter_changes":
+            continue                # a variant's schedule is in the spec, and the row's run_id hashes it
         elif key in JSON_METRICS:
             columns[key] = json.dumps(value)     # in the order the run met them, as --json writes it
             if key == "faults":
@@ -110,6 +112,10 @@ def run_id(preset, overrides):
     # A restarted guidance node's state, never a run's parameter (load_scenario refuses one): left
     # out, so that a campaign made before it was declared (as resume_file, then progress_file) keeps its ids.
     parameters.get("guidance", {}).pop("progress_file", None)
+    # No schedule is the run as it was before schedules were declared: the same id, so that older
+    # campaigns resume (a schedule, when there is one, is hashed with the rest).
+    if not parameters.get("simulation", {}).get("parameter_schedule", True):
+        parameters["simulation"].pop("parameter_schedule")
     mission = parameters.get("guidance", {}).get("mission_file")
     path = mission_file_path(mission) if isinstance(mission, str) else None
     mission_digest = _file_digest(str(path)) if path is not None and path.is_file() else None
