@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from auv_mpc.core.controller import controller_tuning, retuned
-from auv_mpc.core.minimax import MinimaxMpc
 from auv_mpc.core.observer import DisturbanceObserver
 from auv_msgs_py.core.params import ConfigError, flatten
 from auv_msgs_py.core.vehicle import Vehicle
@@ -28,10 +27,13 @@ def test_after_a_change_of_the_weights_the_next_solve_is_a_fresh_controllers(sol
     scenario, tuning, vehicle, mpc = setup(solver)
     for k in range(3):                          # a warm start of its own, that the rebuild must drop
         mpc.solve(ETA + 0.1 * k, NU, Y_REF)
-    tuning.stage({"mpc.q": [20.0, 20.0, 20.0, 1.0, 1.0, 1.0], "mpc.d_bar": [0.1] * 6, "mpc.horizon": 12})
+    new = {"q": [20.0, 20.0, 20.0, 1.0, 1.0, 1.0], "d_bar": [0.1] * 6, "horizon": 12}
+    tuning.stage({f"mpc.{name}": value for name, value in new.items()})
     parsed, changes = tuning.take(300_000_000)
     mpc = retuned(mpc, parsed, changes)
-    fresh = MinimaxMpc(vehicle, parsed[0])
+    # A controller built as a run with these values from the start builds it: the preset, overridden.
+    preset = load_scenario("paper", {"mpc": {"solver": solver, **new}})
+    fresh = preset.controller.build(Vehicle(preset.vehicle), preset.mpc)
     assert mpc.params.horizon == 12 and np.array_equal(mpc.params.q, [20.0, 20.0, 20.0, 1.0, 1.0, 1.0])
     for k in range(3):                          # and the ones after it too
         a, b = mpc.solve(ETA + 0.1 * k, NU, Y_REF), fresh.solve(ETA + 0.1 * k, NU, Y_REF)

@@ -97,3 +97,14 @@ def test_a_schedule_the_reader_refuses_is_refused_before_the_run_naming_its_time
     owner = tuning((ScheduledChange(4.0, {"mpc.control_horizon": 11}),))
     with pytest.raises(ConfigError, match="the change at t_s = 4 s: mpc.control_horizon: expected 1 <= Nu <= N"):
         owner.check_schedule()
+
+
+def test_a_live_change_the_schedule_would_then_refuse_is_refused_now():
+    # N = 10, Nu = 3; the schedule makes N = 4 at 60 s: a live Nu = 6 is fine now, not then.
+    owner = tuning(read_schedule([{"t_s": 60, "set": {"mpc.horizon": 4}}]))
+    with pytest.raises(ConfigError, match=r"mpc.control_horizon: refused, as the schedule would then fail: "
+                                          r".*t_s = 60 s: mpc.control_horizon: expected 1 <= Nu <= N = 4, got 6"):
+        owner.stage({"mpc.control_horizon": 6})
+    owner.stage({"mpc.control_horizon": 4})
+    assert owner.take(1_000_000_000)[0] == (10, 4)
+    assert owner.take(60_000_000_000)[0] == (4, 4)

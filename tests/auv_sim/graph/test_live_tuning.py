@@ -84,6 +84,7 @@ def test_a_live_change_is_taken_at_one_sample_recorded_and_flies_as_the_same_cha
     ([Parameter("mpc.q", value=NEW_Q), Parameter("mpc.control_horizon", value=40)],
      "mpc.control_horizon: expected 1 <= Nu <= N"),
     ([Parameter("vehicle.length_m", value=4.0)], "read-only"),
+    ([Parameter("use_sim_time", value=False)], "use_sim_time: read-only while the run flies"),
 ])
 def test_a_refused_set_says_why_and_the_run_is_the_one_without_it(short_mission, domain_id, parameters, words):
     scenario = scenario_of(short_mission)
@@ -109,3 +110,19 @@ def test_a_scheduled_change_flies_in_the_graph_as_in_the_plain_loop(short_missio
         (4.0, "guidance.circle_of_acceptance_m"), (4.0, "mpc.q"), (9.0, "mpc.horizon"), (9.0, "mpc.control_horizon")]
     assert len(graph.eta) == len(plain.eta)
     np.testing.assert_allclose(np.array(graph.eta), np.array(plain.eta), rtol=0, atol=1e-9)
+
+
+def test_a_scheduled_change_is_set_on_the_nodes_parameters_and_announced(tmp_path, short_mission, domain_id):
+    scenario = scenario_of(short_mission, parameter_schedule=[
+        {"t_s": 2.0, "set": {"mpc.q": NEW_Q, "guidance.circle_of_acceptance_m": 1.5}}])
+    bag = open_run_bag(tmp_path / "bag", scenario)
+    with Graph(scenario, domain_id=domain_id, bag=bag) as graph:
+        log = _run_to_the_end(graph, None, None)
+        finish_run_bag(bag, log)
+        assert list(graph.nodes["mpc"].get_parameter("mpc.q").value) == NEW_Q
+        assert graph.nodes["guidance"].get_parameter("guidance.circle_of_acceptance_m").value == 1.5
+    with AnyReader([tmp_path / "bag"]) as reader:
+        connections = [c for c in reader.connections if c.topic == "/parameter_events"]
+        events = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
+    changed = {(event.node, p.name) for event in events for p in event.changed_parameters}
+    assert {("/mpc", "mpc.q"), ("/guidance", "guidance.circle_of_acceptance_m")} <= changed

@@ -262,6 +262,8 @@ def test_a_value_is_read_as_yaml_and_converted_to_the_declared_type(text, declar
     ("[a, b]", ParameterType.PARAMETER_STRING, "a string"),
     ("{a: 1}", ParameterType.PARAMETER_DOUBLE, "a double"),
     ("[1, 2", ParameterType.PARAMETER_DOUBLE_ARRAY, "a double array"),    # not YAML: the text, not an array
+    ("99999999999999999999", ParameterType.PARAMETER_INTEGER, "an integer"),        # beyond int64
+    ("[1, 99999999999999999999]", ParameterType.PARAMETER_INTEGER_ARRAY, "an integer array"),
 ])
 def test_a_value_not_of_the_declared_type_is_refused_naming_it(text, declared, type_name):
     with pytest.raises(ConfigError) as refused:

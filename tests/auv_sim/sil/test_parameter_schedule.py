@@ -1,10 +1,16 @@
 """simulation.parameter_schedule in the plain loop: a change taken at its sample, and nothing else."""
 
+import json
+
 import numpy as np
 import pytest
 
 from auv_msgs_py.core.params import ConfigError
+from auv_msgs_py.ros.conversions import PARAMETER_CHANGES_KEY
+from auv_msgs_py.ros.topics import DIAGNOSTICS
+from auv_msgs_py.ros.wire import diagnostic_array_data
 from auv_sim.cli import main
+from auv_sim.sil.run_log import RunAssembler
 from auv_sim.sil.scenario import load_scenario
 from auv_sim.sil.simulation import simulate
 
@@ -60,3 +66,18 @@ def test_the_command_line_takes_a_schedule_and_refuses_a_bad_one_naming_it(short
     assert "t = 5 s mpc.q [5.0, 5.0, 5.0, 0.1, 0.1, 0.1] -> [20.0, 20.0, 20.0, 1.0, 1.0, 1.0]" in printed
     assert main([*common, "--set", "simulation.parameter_schedule=[{t_s: 5, set: {plant.current.speed_mps: 1}}]"]) == 2
     assert "plant.current.speed_mps: read-only while the run flies" in capsys.readouterr().err
+
+
+def test_the_record_keeps_each_value_once_when_a_respawned_node_takes_the_schedule_again():
+    # The MPC took q at 4 s; respawned at 9 s, its successor takes the schedule's past entry again.
+    def report(stamp_s, old, new):
+        change = {"time_s": stamp_s, "node": "mpc", "name": "mpc.q", "old": old, "new": new}
+        return diagnostic_array_data(int(stamp_s * 1e9), [(0, "/mpc", "parameters changed: mpc.q", "auv",
+                                                            {PARAMETER_CHANGES_KEY: json.dumps([change])})])
+    run = RunAssembler()
+    preset, tuned, retuned = [5.0] * 6, [20.0] * 6, [30.0] * 6
+    for data in (report(4.0, preset, tuned), report(9.0, preset, tuned), report(12.0, tuned, retuned)):
+        run.add(DIAGNOSTICS, data)
+    kept = run._changes_up_to(int(20e9))
+    assert [(c.time_s, c.old, c.new) for c in kept] == [(4.0, preset, tuned), (12.0, tuned, retuned)]
+    assert [c.time_s for c in run._changes_up_to(int(10e9))] == [4.0]

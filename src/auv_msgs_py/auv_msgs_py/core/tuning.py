@@ -212,15 +212,16 @@ class Tuning:
             refuse_unless_dynamic(name)
         return self._read(nest({**self.values, **self._staged, **changes}))
 
-    def check_schedule(self):
-        """Check every entry of the schedule that is this owner's, in order, as it will be taken.
+    def check_schedule(self, start=None):
+        """Check every entry of the schedule still to come that is this owner's, in order, as it will
+        be taken, from `start` (dotted name -> value; by default the values now).
 
         Raises
         ------
         ConfigError
             Naming the entry's time and the reader's reason.
         """
-        values = dict(self.values)
+        values = dict(self.values if start is None else start)
         for time_ns, changes in self._schedule:
             values.update(changes)
             try:
@@ -229,9 +230,16 @@ class Tuning:
                 raise ConfigError(f"{SCHEDULE}: the change at t_s = {time_ns * 1e-9:g} s: {exc}") from None
 
     def stage(self, changes):
-        """Check `changes` whole (Tuning.check) and keep them for the next sample."""
+        """Check `changes` whole (Tuning.check), and the schedule still to come after them (a live change
+        the schedule's next entry would make unreadable is refused now, not mid-run), and keep them for
+        the next sample."""
         self.check(changes)
-        self._staged.update({name: typed(name, value) for name, value in changes.items()})
+        staged = {**self._staged, **{name: typed(name, value) for name, value in changes.items()}}
+        try:
+            self.check_schedule({**self.values, **staged})
+        except ConfigError as exc:
+            raise ConfigError(f"{', '.join(changes)}: refused, as the schedule would then fail: {exc}") from None
+        self._staged = staged
 
     def take(self, stamp_ns):
         """What changes at the sample of `stamp_ns` [ns]: the staged requests and the schedule's entries due.
@@ -252,5 +260,7 @@ class Tuning:
         self._staged = {}
         if not changes:                 # a value set to what it was: the controller flies on untouched
             return None, []
-        self.values.update({change.name: change.new for change in changes})
-        return self._read(nest(self.values)), changes
+        values = {**self.values, **{change.name: change.new for change in changes}}
+        parsed = self._read(nest(values))   # checked when staged and scheduled: read before it is kept
+        self.values = values
+        return parsed, changes

@@ -15,9 +15,11 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from auv_msgs_py.core.params import ConfigError
+from auv_msgs_py.core.tuning import plain
 from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, HARDWARE_ID, PARAMETER_CHANGES_KEY, BadMessage
 from auv_msgs_py.ros.parameters import default_parameters, describe, flatten
 from auv_msgs_py.ros.qos import WRITER_QOS
@@ -91,9 +93,13 @@ class LiveTuning:
     A set request (`ros2 param set`, `set_parameters_atomically`, Foxglove's Parameters panel,
     `auv-sil param set`) of the node's dynamic parameters is checked whole by the Tuning's reader:
     refused with its reason in the SetParametersResult (nothing changes), else staged. rclpy refuses
-    the read-only ones itself, saying so, and checks type and scalar range before this. The node
-    calls `take(stamp)` at the start of each sample it acts on; what changed is reported on
-    /diagnostics at that stamp (PARAMETER_CHANGES_KEY), so that the run's record says at which sample.
+    the read-only ones itself, saying so, and checks type and scalar range before this;
+    `use_sim_time` is refused here (the graph's time is the plant's /clock). The node calls
+    `take(stamp)` at the start of each sample it acts on. What changed is reported on /diagnostics
+    at that stamp (PARAMETER_CHANGES_KEY), so that the run's record says at which sample, and a
+    scheduled change is set on the node's parameters too (so that `ros2 param get`, Foxglove and
+    /parameter_events show it). A respawned node takes the schedule's past entries at its first
+    sample and reports them again; the run's record keeps each value once (auv_sim.sil.run_log).
 
     Parameters
     ----------
@@ -107,9 +113,15 @@ class LiveTuning:
 
     def __init__(self, node, tuning, diagnostics):
         self._node, self._tuning, self._diagnostics = node, tuning, diagnostics
+        self._mirroring = False         # setting the node's parameters to what the schedule took
         node.add_on_set_parameters_callback(self._on_set_parameters)
 
     def _on_set_parameters(self, parameters):
+        if self._mirroring:
+            return SetParametersResult(successful=True)
+        if any(parameter.name == "use_sim_time" for parameter in parameters):
+            return SetParametersResult(successful=False, reason="use_sim_time: read-only while the run flies "
+                                       "(the graph's time is the plant's /clock)")
         changes = {parameter.name: parameter.value for parameter in parameters if parameter.name in self._tuning.values}
         if changes:
             try:
@@ -122,11 +134,23 @@ class LiveTuning:
         """The Tuning's take at the sample of `stamp` [ns]: (parsed parameters or None, [ParameterChange])."""
         parsed, changes = self._tuning.take(stamp)
         if changes:
+            self._mirror(changes)
             names = ", ".join(change.name for change in changes)
             self._node.get_logger().info(f"t = {stamp / 1e9:.1f} s: parameters changed: {names}")
             self._diagnostics.publish(stamp, OK, f"parameters changed: {names}", {
                 PARAMETER_CHANGES_KEY: json.dumps([change.as_dict() for change in changes])})
         return parsed, changes
+
+    def _mirror(self, changes):
+        """The node's parameters set to the values taken that they do not hold yet (the schedule's)."""
+        pending = [Parameter(change.name, value=change.new) for change in changes
+                   if plain(self._node.get_parameter(change.name).value) != change.new]
+        if pending:
+            self._mirroring = True
+            try:
+                self._node.set_parameters_atomically(pending)
+            finally:
+                self._mirroring = False
 
 
 class StampGate:

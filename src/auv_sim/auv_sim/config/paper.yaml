@@ -101,7 +101,7 @@
         seed: 1
     simulation:
       t_max_s: 600.0
-      parameter_schedule: []           # changes while it flies: [{t_s: 60.0, set: {mpc.q: [...]}}] (docs/tuning.md)
+      parameter_schedule: ''           # changes while it flies, as a list or its JSON text (a node's): docs/tuning.md
     sil:                               # the ROS graph (DESIGN section 3)
       velocity_feedback: measured      # commanded: the authors' code overwrites the velocity (plain loop only)
       lockstep: true                   # the plant waits for each wrench; false: free-running

@@ -30,8 +30,8 @@ from auv_sim.sil.scenario import load_scenario
 WALL_CLOCK_KEYS = ("solve_time_ms", "wall_time_s", "real_time_factor")
 # Campaign columns a study row leaves out (the study reports missions, not its criteria; its
 # faults, solver fallbacks and restarts of the plain loop, and the environment each row was made
-# in, are in the campaign rows beside it).
-NOT_IN_STUDY = ("failure", "faults", "fault_count", "environment", "environment_id")
+# in, are in the campaign rows beside it; parameter changes are in neither: a study has no schedule).
+NOT_IN_STUDY = ("failure", "faults", "fault_count", "environment", "environment_id", "parameter_changes")
 
 
 def study_spec(seeds=20, t_max=None, overrides=None):

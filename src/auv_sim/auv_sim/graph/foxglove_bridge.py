@@ -27,14 +27,12 @@ from dataclasses import dataclass
 
 import foxglove
 from foxglove.websocket import Capability, Parameter, ParameterType, ServerListener, StatusLevel
-from rcl_interfaces.msg import ParameterEvent
 from rcl_interfaces.msg import ParameterType as RosType
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter as RosParameter
 from rclpy.parameter import parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import qos_profile_parameter_events
 
 from auv_msgs_py.core.params import ConfigError
 from auv_msgs_py.ros.qos import RECORD_LATCHED_QOS, RECORD_QOS
@@ -63,8 +61,6 @@ class LiveServer:
 
     def __post_init__(self):
         self.parameters = None          # the graph's FoxgloveParameters, once the graph is up
-        self._subscribed = set()        # parameter names some client follows (written on the server's threads)
-        self._subscribed_lock = threading.Lock()
         self._context = foxglove.Context()
         self.channels = {}
         for topic, message_class in TOPIC_TYPES.items():
@@ -101,24 +97,6 @@ class LiveServer:
         if not self.stopped:
             self.stopped = True
             self._server.stop()
-
-    def subscribe_parameters(self, names, subscribed=True):
-        """Follow (or, `subscribed=False`, stop following) these parameter names for some client."""
-        with self._subscribed_lock:
-            if subscribed:
-                self._subscribed.update(names)
-            else:
-                self._subscribed.difference_update(names)
-
-    def subscribed_parameters(self):
-        """The parameter names some client follows (a copy)."""
-        with self._subscribed_lock:
-            return set(self._subscribed)
-
-    def publish_parameters(self, parameters):
-        """Parameter values (foxglove.websocket.Parameter) to the clients that follow them."""
-        if not self.stopped and parameters:
-            self._server.publish_parameter_values(parameters)
 
     def status(self, message, level=StatusLevel.Error):
         """A status message to every client (the app shows it in its problems list)."""
@@ -256,6 +234,9 @@ def to_ros(name, parameter, declared_type):
         value = [float(v) for v in value]
     elif kind == RosParameter.Type.INTEGER and isinstance(value, float) and value.is_integer():
         value = int(value)
+    if isinstance(value, int) and not -2**63 <= value < 2**63 or isinstance(value, list) and any(
+            isinstance(v, int) and not -2**63 <= v < 2**63 for v in value):
+        raise ValueError(f"{name}: an integer beyond int64, which no ROS parameter holds")
     elif (kind == RosParameter.Type.INTEGER_ARRAY and isinstance(value, list)
           and all(isinstance(v, float) and v.is_integer() or isinstance(v, int) for v in value)):
         value = [int(v) for v in value]
@@ -304,12 +285,6 @@ class ParameterListener(ServerListener):
             self._server.status(f"cannot set parameters: {exc}")
             return [Parameter(p.name) for p in parameters]
 
-    def on_parameters_subscribe(self, param_names):
-        self._server.subscribe_parameters(param_names)
-
-    def on_parameters_unsubscribe(self, param_names):
-        self._server.subscribe_parameters(param_names, subscribed=False)
-
 
 class FoxgloveParameters(Node):
     """The client of the graph's nodes' parameter services, for a LiveServer's Parameters capability.
@@ -318,9 +293,10 @@ class FoxgloveParameters(Node):
     and `set` are called on the server's threads: they send the requests
     (rclpy.parameter_client.AsyncParameterClient: list_parameters, get_parameters, set_parameters)
     and wait for the executor to deliver the answers, for at most `timeout` seconds per request,
-    one request at a time. A change of a followed parameter that the node announces on
-    /parameter_events (a set from anywhere: the app, `ros2 param set`; a respawned node's
-    declarations) is sent on to the clients that follow it.
+    one request at a time. A change made elsewhere (`ros2 param set`, a scheduled change) is not
+    pushed to the clients that follow the parameter: foxglove-sdk's publish_parameter_values takes
+    the lock its subscribe path holds while it waits for the GIL (a deadlock of the whole graph);
+    a client sees such a change when it asks for the parameters again.
 
     Parameters
     ----------
@@ -340,8 +316,6 @@ class FoxgloveParameters(Node):
         self.timeout = timeout
         self._remotes = {f"/{node}": AsyncParameterClient(self, f"/{node}") for node in nodes}
         self._lock = threading.Lock()       # one request at a time, whichever client and thread
-        self.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event,
-                                 qos_profile_parameter_events)
         server.parameters = self
 
     def destroy_node(self):
@@ -425,11 +399,12 @@ class FoxgloveParameters(Node):
             except (TypeError, ValueError) as exc:
                 refusals.append(f"{parameter.name}: not a ROS parameter value ({exc})")
         if requests:
-            results = self._call(node, self._remotes[node].set_parameters(requests), deadline,
-                                 "set_parameters").results
-            for request, result in zip(requests, results):
-                if not result.successful:
-                    refusals.append(f"{parameter_name(node, request.name)}: {result.reason or 'refused by the node'}")
+            # Atomically: a request is the node's to take whole or refuse whole (N and Nu together).
+            result = self._call(node, self._remotes[node].set_parameters_atomically(requests), deadline,
+                                "set_parameters_atomically").result
+            if not result.successful:
+                names = ", ".join(parameter_name(node, request.name) for request in requests)
+                refusals.append(f"{names}: {result.reason or 'refused by the node'}")
             try:
                 current = self._values(node, list(current), deadline)      # as the node holds them now
             except ParameterRequestError as exc:
@@ -474,14 +449,3 @@ class FoxgloveParameters(Node):
         if future.cancelled() or future.exception() is not None:
             raise ParameterRequestError(f"{node}: {what} failed ({future.exception() or 'cancelled'})")
         return future.result()
-
-    def _on_parameter_event(self, event):
-        if event.node not in self._remotes:
-            return
-        followed = self.server.subscribed_parameters()
-        if not followed:
-            return
-        changed = [to_foxglove(parameter_name(event.node, p.name), p.value)
-                   for p in (*event.new_parameters, *event.changed_parameters)
-                   if parameter_name(event.node, p.name) in followed]
-        self.server.publish_parameters(changed)

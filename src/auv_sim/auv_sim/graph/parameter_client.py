@@ -313,13 +313,18 @@ def _number(v):
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+def _int64(v):
+    """An int a ROS integer parameter holds (int64): larger ones are no value of it."""
+    return isinstance(v, int) and not isinstance(v, bool) and -2**63 <= v < 2**63
+
+
 def _converted(value, text, declared_type):
     """`value` as a Python value of `declared_type`, None if it is not one."""
     items = value if isinstance(value, list) else None
     if declared_type == ParameterType.PARAMETER_BOOL:
         return value if isinstance(value, bool) else None
     if declared_type == ParameterType.PARAMETER_INTEGER:
-        return value if isinstance(value, int) and not isinstance(value, bool) else None
+        return value if _int64(value) else None
     if declared_type == ParameterType.PARAMETER_DOUBLE:
         return float(value) if _number(value) else None
     if declared_type == ParameterType.PARAMETER_STRING:
@@ -328,8 +333,7 @@ def _converted(value, text, declared_type):
         return None
     if declared_type == ParameterType.PARAMETER_BOOL_ARRAY and all(isinstance(v, bool) for v in items):
         return items
-    if declared_type == ParameterType.PARAMETER_INTEGER_ARRAY and all(
-            isinstance(v, int) and not isinstance(v, bool) for v in items):
+    if declared_type == ParameterType.PARAMETER_INTEGER_ARRAY and all(map(_int64, items)):
         return items
     if declared_type == ParameterType.PARAMETER_DOUBLE_ARRAY and all(_number(v) for v in items):
         return [float(v) for v in items]

@@ -274,13 +274,23 @@ class RunAssembler:
                 log.faults.add("solver_fallbacks", stamp * 1e-9, int(fallback))
                 log.faults.add("solver_restarts", stamp * 1e-9, int(restarted))
         self._add_reported(log.faults, stop)
-        # In the plain loop's order: at one sample guidance takes its changes before the controller.
-        log.parameter_changes = [change for (stamp, _), changes in sorted(self.parameter_changes.items())
-                                 if stamp <= stop for change in changes]
+        log.parameter_changes = self._changes_up_to(stop)
         final = [p for p in self.progress if p.stamp <= stop][-1]
         log.reached = [(index, stamp * 1e-9) for index, stamp in final.reached]
         log.complete = final.complete
         return log
+
+    def _changes_up_to(self, stop):
+        """The parameter changes the nodes reported up to `stop`, in the plain loop's order (at one sample
+        guidance takes its changes before the controller), each value once: a respawned node takes the
+        schedule's past entries again at its first sample, which changes nothing the run had not."""
+        changes, holding = [], {}
+        for (stamp, _), reported in sorted(self.parameter_changes.items()):
+            for change in reported:
+                if stamp <= stop and holding.get((change.node, change.name)) != change.new:
+                    changes.append(change)
+                    holding[(change.node, change.name)] = change.new
+        return changes
 
     def event_faults(self, stop=None):
         """The faults reported up to the stamp `stop` (all, when None): events and dropped
