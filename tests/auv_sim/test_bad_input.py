@@ -53,6 +53,13 @@ CLI_CASES = {
     # The launcher keeps a respawned guidance's progress in a file of its own; a run's file would be resumed.
     "a run given a guidance progress file": (["run", "--no-record", "--set", "guidance.progress_file=/tmp/p.yaml"],
                                               "guidance.progress_file: '/tmp/p.yaml'"),
+    "a run given a tuning file": (["simulate", "--set", "sil.tuning_file=/tmp/t.json"],
+                                  "sil.tuning_file: '/tmp/t.json': a run starts with its own parameters"),
+    "a schedule of a read-only parameter": (
+        ["simulate", "--set", "simulation.parameter_schedule=[{t_s: 1, set: {waves.seed: 3}}]"],
+        "simulation.parameter_schedule[0].set: waves.seed: read-only while the run flies"),
+    "a schedule that is no list": (["run", "--no-record", "--set", "simulation.parameter_schedule=5"],
+                                   "simulation.parameter_schedule: expected a list"),
     "seed not a number": (["simulate", "--seed", "abc"], "--seed"),
     "t_max nan": (["simulate", "--t-max", "nan"], "--t-max"),
     "t_max negative": (["simulate", "--t-max", "-5"], "t_max_s"),

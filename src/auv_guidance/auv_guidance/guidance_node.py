@@ -15,9 +15,9 @@ it would have sent.
 Its dynamic parameters (the LOS radii, lookaheads and the current-aware laws' gains:
 auv_msgs_py.core.schema.DYNAMIC) can be set while it runs, and `simulation.parameter_schedule`
 sets them at given sim times: each change is checked by LosParameters' reader, taken at the next
-odometry before the reference is computed, and reported on /diagnostics at that stamp. A
-respawned node starts from its parameter file again (the schedule's past entries are taken at
-its first sample; a live change is not carried over).
+odometry before the reference is computed, and reported on /diagnostics at that stamp. With
+`sil.tuning_file` (a respawned node's: auv-sil run --processes names one) the node flies on with
+the values the one before it was tuned to (auv_msgs_py.ros.node_support.LiveTuning).
 """
 
 import contextlib
@@ -61,6 +61,7 @@ from auv_msgs_py.ros.wire import read_odometry, reference_data
 SECTIONS = ("guidance",)
 START_PARAMETER = "plant.initial_position_m"
 SAMPLE_TIME_PARAMETER = "sample_time_s"         # the current-aware laws advance once per sample
+TUNING_FILE_PARAMETER = "sil.tuning_file"       # where a respawned node finds the values it was tuned to
 # Mission replacements are rate-limited: each one resets the guidance, so a flood of them would
 # keep the vehicle turning on the spot.
 MIN_REPLACEMENT_INTERVAL_NS = 1_000_000_000
@@ -70,7 +71,8 @@ class GuidanceNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("guidance", **kwargs)
-        declared = declare_sections(self, SECTIONS, extra=(START_PARAMETER, SAMPLE_TIME_PARAMETER, SCHEDULE))
+        declared = declare_sections(self, SECTIONS, extra=(START_PARAMETER, SAMPLE_TIME_PARAMETER, SCHEDULE,
+                                                           TUNING_FILE_PARAMETER))
         root = Section(declared)
         section = root.section("guidance")
         start_enu = root.section("plant").vector("initial_position_m")      # a random mission's first leg
@@ -79,6 +81,7 @@ class GuidanceNode(Node):
         sample_time = root.number(SAMPLE_TIME_PARAMETER)
         params = LosParameters.from_section(section, sample_time)
         schedule = read_schedule(root.section("simulation").schedule("parameter_schedule"), SCHEDULE)
+        tuning_file = root.section("sil").text("tuning_file")
         root.finish()
         tuning = guidance_tuning(flatten(declared), sample_time, schedule)
         tuning.check_schedule()
@@ -108,7 +111,7 @@ class GuidanceNode(Node):
             self._first_pose = progress.first_pose_ned
             self._reached_at = list(progress.reached_at_ns)
         self._diagnostics = Diagnostics(self)
-        self._tuning = LiveTuning(self, tuning, self._diagnostics)
+        self._tuning = LiveTuning(self, tuning, self._diagnostics, tuning_file)
         # Raw: odometry comes as its CDR bytes and the reference goes as bytes (auv_msgs_py.ros.wire).
         self.create_subscription(Odometry, ODOM, self._on_odometry, INPUT_QOS, raw=True)
         self.create_subscription(Path, WAYPOINTS, self._on_path, LATCHED_QOS)

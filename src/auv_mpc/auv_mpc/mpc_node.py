@@ -12,7 +12,8 @@ Its dynamic parameters (auv_msgs_py.core.schema.DYNAMIC: mpc.q, mpc.r, mpc.d_bar
 tolerances, controller.pid.*, controller.observer.bandwidth_radps) can be set while it runs, and
 `simulation.parameter_schedule` sets them at given sim times: each change is checked by the readers
 that checked the node's parameters, taken at the start of the next sample it solves, the
-controller rebuilt (auv_mpc.core.controller.retuned), and reported on /diagnostics at that stamp.
+controller rebuilt (auv_mpc.core.controller.retuned), and reported on /diagnostics at that stamp;
+with `sil.tuning_file` a respawned node flies on with the values the one before it was tuned to.
 A SIGINT that lands while OSQP solves reaches the node's stop flag right after the solve
 (auv_mpc.core.qp_backends.OsqpBackend.solve), so the node stops at once.
 """
@@ -63,7 +64,7 @@ class MpcNode(Node):
                           if choice.observer.enabled else None)
         self._sample_ns = sample_ns(1, sample_time)
         self._diagnostics = Diagnostics(self)
-        self._tuning = LiveTuning(self, tuning, self._diagnostics)
+        self._tuning = LiveTuning(self, tuning, self._diagnostics, self._sil.tuning_file)
         # Raw: odometry and reference come as CDR bytes, the wrench goes as bytes (auv_msgs_py.ros.wire).
         self.create_subscription(Odometry, ODOM, self._on_odometry, INPUT_QOS, raw=True)
         self.create_subscription(PoseStamped, REFERENCE, self._on_reference, INPUT_QOS, raw=True)

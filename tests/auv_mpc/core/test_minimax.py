@@ -231,6 +231,15 @@ def test_bad_solver_settings_are_refused_naming_the_field(paper_scenario, field,
         make_mpc(paper_scenario.vehicle, **{field: value})
 
 
+def test_a_bound_of_another_shape_is_refused_naming_it(paper_scenario):
+    base = make_mpc(paper_scenario.vehicle).params
+    for name, parameter, value in (("d_bar", r"mpc\.d_bar", np.full(5, 0.5)),
+                                   ("input_bound", "input_bound", np.ones((2, 6)))):
+        with pytest.raises(ConfigError, match=rf"^{parameter}: expected one number or 6, got"):
+            type(base)(**{**base.__dict__, name: value})
+    assert np.array_equal(type(base)(**{**base.__dict__, "d_bar": 0.25}).d_bar, np.full(6, 0.25))
+
+
 def test_solver_settings_are_read_from_the_section(paper_scenario):
     from auv_msgs_py.core.params import Section
     mpc_section = {"horizon": 10, "control_horizon": 2, "q": Q.tolist(), "r": [18.0] * 6, "d_bar": [0.5] * 6}

@@ -108,3 +108,22 @@ def test_a_live_change_the_schedule_would_then_refuse_is_refused_now():
     owner.stage({"mpc.control_horizon": 4})
     assert owner.take(1_000_000_000)[0] == (10, 4)
     assert owner.take(60_000_000_000)[0] == (4, 4)
+
+
+def test_a_successor_flies_on_with_the_values_and_skips_the_schedule_taken():
+    schedule = read_schedule([{"t_s": 1, "set": {"mpc.horizon": 12}}, {"t_s": 5, "set": {"mpc.horizon": 14}}])
+    before = tuning(schedule)
+    before.take(1_000_000_000)
+    before.stage({"mpc.control_horizon": 4})
+    before.take(2_000_000_000)
+    record = json.loads(json.dumps(before.record()))
+    assert record == {"node": "mpc", "taken_ns": 2_000_000_000,
+                      "values": {"mpc.horizon": 12, "mpc.control_horizon": 4}}
+    after = tuning(schedule)                    # respawned: the run's parameters again
+    after.resume(record)
+    parsed, changes = after.take(3_000_000_000)
+    assert parsed == (12, 4) and {c.name for c in changes} == {"mpc.horizon", "mpc.control_horizon"}
+    assert after.take(4_000_000_000) == (None, [])          # the entry at 1 s is not taken again
+    assert after.take(5_000_000_000)[0] == (14, 4)          # the one still to come is
+    with pytest.raises(ConfigError, match="expected the tuning record of mpc"):
+        tuning().resume({"node": "guidance", "values": {}})

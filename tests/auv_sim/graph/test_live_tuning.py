@@ -126,3 +126,25 @@ def test_a_scheduled_change_is_set_on_the_nodes_parameters_and_announced(tmp_pat
         events = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
     changed = {(event.node, p.name) for event in events for p in event.changed_parameters}
     assert {("/mpc", "mpc.q"), ("/guidance", "guidance.circle_of_acceptance_m")} <= changed
+
+
+def test_a_respawned_mpc_flies_on_with_the_values_it_was_tuned_to(short_mission, domain_id):
+    scenario = load_scenario("paper", {"guidance": {"mission_file": str(short_mission)},
+                                       "simulation": {"t_max_s": 120.0}})
+    with Graph(scenario, processes=True, domain_id=domain_id) as graph:
+        client_node = graph.attach(_client_node(graph))
+        client = AsyncParameterClient(client_node, "mpc")
+        assert graph.spin_until(lambda: client.services_are_ready(), 60.0), "no parameter services on /mpc"
+        assert graph.spin_until(lambda: (graph.monitor.latest_stamp or 0) >= SET_AFTER_NS, 120.0)
+        future = client.set_parameters_atomically([Parameter("mpc.q", value=NEW_Q)])
+        assert graph.spin_until(future.done, 30.0) and future.result().result.successful
+        assert graph.spin_until(lambda: graph.monitor.parameter_changes, 60.0), "the change was not reported"
+        graph.supervisor.processes["mpc_node"].kill()
+        # The respawned node took its predecessor's values at its first sample (and reported them).
+        assert graph.spin_until(lambda: len(graph.monitor.parameter_changes) >= 2, 120.0), "no resumed values"
+        ask = client.get_parameters(["mpc.q"])      # now to the respawned node's services
+        assert graph.spin_until(ask.done, 30.0)
+        log = _run_to_the_end(graph, None, None)
+    assert list(ask.result().values[0].double_array_value) == NEW_Q
+    assert log.faults.count("node_restarts") == 1
+    assert [(c.node, c.name, c.new) for c in log.parameter_changes] == [("mpc", "mpc.q", NEW_Q)]   # once

@@ -53,6 +53,9 @@ def test_terminal_surge_speed_balances_quadratic_drag(vehicle):
 def test_integration_step_must_divide_the_sample(vehicle):
     with pytest.raises(ValueError, match="whole number"):
         Plant(vehicle, 0.1, 0.03, BOUND)
+    for step in (0.0, -0.01):           # refused with the same message, not a ZeroDivisionError
+        with pytest.raises(ValueError, match="plant.integration_step_s: .* whole number"):
+            Plant(vehicle, 0.1, step, BOUND)
 
 
 def test_preset_integration_step_is_converged():

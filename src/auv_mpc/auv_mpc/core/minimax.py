@@ -96,9 +96,8 @@ class MpcParameters:
     ConfigError
         For an unknown solver or disturbance, a DAQP tolerance outside (0, 1], Nu outside 1..N, a Q
         that is not diagonal, not 6 weights, or has a weight < 0 or not finite, an R that is not
-        symmetric positive definite, or a d_bar or input bound < 0 or not finite.
-    ValueError
-        For a d_bar or input bound that does not broadcast to (6,) (numpy's error, not a ConfigError).
+        symmetric positive definite, or a d_bar or input bound that is not one number or 6, or has
+        one < 0 or not finite.
     """
 
     sample_time: float
@@ -143,10 +142,13 @@ class MpcParameters:
         r = np.diag(r) if r.shape == (6,) else r
         if r.shape != (6, 6) or not np.allclose(r, r.T) or np.min(np.linalg.eigvalsh(r)) <= 0.0:
             raise ConfigError("mpc.r: R must be symmetric positive definite (6 weights or a 6x6 matrix)")
-        for name in ("d_bar", "input_bound"):
-            value = np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (6,)).copy()
+        for name, parameter in (("d_bar", "mpc.d_bar"), ("input_bound", "input_bound")):
+            given = np.asarray(getattr(self, name), dtype=float)
+            if given.shape not in ((), (1,), (6,)):
+                raise ConfigError(f"{parameter}: expected one number or 6, got {given.tolist()}")
+            value = np.broadcast_to(given, (6,)).copy()
             if np.any(value < 0.0) or not np.all(np.isfinite(value)):
-                raise ConfigError(f"mpc.{name}: expected 6 finite numbers >= 0, got {value.tolist()}")
+                raise ConfigError(f"{parameter}: expected 6 finite numbers >= 0, got {value.tolist()}")
             object.__setattr__(self, name, value)
         object.__setattr__(self, "q", q)
         object.__setattr__(self, "r", r)

@@ -229,6 +229,7 @@ class SilParameters:
     resend_period_s: float = 0.1       # wall time after which the plant re-sends its state
     max_reference_age_s: float = 0.25  # free-running only: the MPC refuses older references
     min_subscribers: int = 0           # the plant holds t_0 until this many odometry subscribers
+    tuning_file: str = ""              # a tuned node keeps its live-tuned values here ("" none; auv-sil run names one)
     # "commanded": the authors' velocity overwrite (schema `sil.velocity_feedback`), plain loop only
     velocity_feedback: str = "measured"
 
@@ -241,6 +242,7 @@ class SilParameters:
             resend_period_s=section.number("resend_period_s"),
             max_reference_age_s=section.number("max_reference_age_s"),
             min_subscribers=section.integer("min_subscribers"),
+            tuning_file=section.text("tuning_file"),
             velocity_feedback=section.text("velocity_feedback"),
         )
         section.finish()

@@ -192,6 +192,7 @@ class Tuning:
         self.values = {name: typed(name, value) for name, value in values.items()}
         self._read = read
         self._staged = {}
+        self.taken_ns = None            # the sample of the last change taken [ns]
         self._schedule = [(entry.time_ns, {n: v for n, v in entry.values.items() if n in self.values})
                           for entry in schedule]
         self._schedule = [(time_ns, changes) for time_ns, changes in self._schedule if changes]
@@ -262,5 +263,33 @@ class Tuning:
             return None, []
         values = {**self.values, **{change.name: change.new for change in changes}}
         parsed = self._read(nest(values))   # checked when staged and scheduled: read before it is kept
-        self.values = values
+        self.values, self.taken_ns = values, stamp_ns
         return parsed, changes
+
+    def record(self):
+        """What a successor needs to fly on as this owner flies (Tuning.resume): the sample of the last
+        change taken [ns] and the dynamic values since (JSON-ready)."""
+        return {"node": self.node, "taken_ns": self.taken_ns,
+                "values": {name: value for name, value in self.values.items() if declared(name).dynamic}}
+
+    def resume(self, record):
+        """Fly on as the owner before this one did (a respawned node): its values are staged, so that they
+        are taken at this owner's first sample, and the schedule's entries it had taken are dropped.
+
+        Parameters
+        ----------
+        record : dict
+            A predecessor's Tuning.record.
+
+        Raises
+        ------
+        ConfigError
+            For a record of another owner, or values the reader refuses.
+        """
+        readable = isinstance(record, dict) and isinstance(record.get("values"), dict)
+        if not readable or record.get("node") != self.node:
+            raise ConfigError(f"expected the tuning record of {self.node}, got {record!r}")
+        if record.get("taken_ns") is not None:
+            self._schedule = [(time_ns, changes) for time_ns, changes in self._schedule
+                              if time_ns > record["taken_ns"]]
+        self.stage({name: value for name, value in record["values"].items() if name in self.values})

@@ -335,7 +335,9 @@ class Vehicle:
     def chi(self, eta, nu):
         """chi = C(nu) nu + D(nu) nu + g(eta): the force that holds the velocity.
 
-        Evaluated without forming C and D (the plant calls this 40 times a sample):
+        Evaluated without forming C and D (once a sample in each controller, and through
+        `acceleration` four times per RK4 step in the plant of a vehicle that is not `symmetric`;
+        a symmetric one's plant uses the scalar `state_derivative`):
         C(nu) nu = [nu2 x a1; nu1 x a1 + nu2 x a2] with a = M nu; D(nu) nu and g(eta) term by term.
 
         Parameters

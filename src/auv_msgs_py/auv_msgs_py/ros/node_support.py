@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -98,8 +99,11 @@ class LiveTuning:
     `take(stamp)` at the start of each sample it acts on. What changed is reported on /diagnostics
     at that stamp (PARAMETER_CHANGES_KEY), so that the run's record says at which sample, and a
     scheduled change is set on the node's parameters too (so that `ros2 param get`, Foxglove and
-    /parameter_events show it). A respawned node takes the schedule's past entries at its first
-    sample and reports them again; the run's record keeps each value once (auv_sim.sil.run_log).
+    /parameter_events show it). With `tuning_file` (sil.tuning_file: `auv-sil run --processes` names
+    one per node) the Tuning's record is written there at each change, and a node started with the
+    file present (a respawned one) flies on with its predecessor's values from its first sample,
+    the schedule's entries already taken left out; the run's record keeps each value once
+    (auv_sim.sil.run_log).
 
     Parameters
     ----------
@@ -109,11 +113,26 @@ class LiveTuning:
         Its values, reader and schedule.
     diagnostics : Diagnostics
         Where the changes taken are reported.
+    tuning_file : str, optional
+        Where the node keeps its Tuning's record; "" none.
+
+    Raises
+    ------
+    ConfigError
+        For a tuning file that cannot be read, or whose values the node's reader refuses.
     """
 
-    def __init__(self, node, tuning, diagnostics):
+    def __init__(self, node, tuning, diagnostics, tuning_file=""):
         self._node, self._tuning, self._diagnostics = node, tuning, diagnostics
+        self._file = tuning_file
         self._mirroring = False         # setting the node's parameters to what the schedule took
+        if tuning_file and os.path.exists(tuning_file):
+            try:
+                with open(tuning_file) as stream:
+                    tuning.resume(json.load(stream))
+            except (OSError, ValueError) as exc:    # ConfigError is a ValueError: named with the file
+                raise ConfigError(f"sil.tuning_file: {tuning_file}: {exc}") from None
+            node.get_logger().info(f"flies on with the values of {tuning_file}")
         node.add_on_set_parameters_callback(self._on_set_parameters)
 
     def _on_set_parameters(self, parameters):
@@ -134,12 +153,21 @@ class LiveTuning:
         """The Tuning's take at the sample of `stamp` [ns]: (parsed parameters or None, [ParameterChange])."""
         parsed, changes = self._tuning.take(stamp)
         if changes:
+            self._keep()
             self._mirror(changes)
             names = ", ".join(change.name for change in changes)
             self._node.get_logger().info(f"t = {stamp / 1e9:.1f} s: parameters changed: {names}")
             self._diagnostics.publish(stamp, OK, f"parameters changed: {names}", {
                 PARAMETER_CHANGES_KEY: json.dumps([change.as_dict() for change in changes])})
         return parsed, changes
+
+    def _keep(self):
+        """The Tuning's record into the tuning file, whole or not at all (a rename)."""
+        if self._file:
+            partial = f"{self._file}.partial"
+            with open(partial, "w") as stream:
+                json.dump(self._tuning.record(), stream)
+            os.replace(partial, self._file)
 
     def _mirror(self, changes):
         """The node's parameters set to the values taken that they do not hold yet (the schedule's)."""

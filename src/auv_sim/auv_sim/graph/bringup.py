@@ -43,6 +43,7 @@ from auv_sim.sil.scenario import Scenario
 
 NODE_EXECUTABLES = ("plant_node", "guidance_node", "mpc_node")
 GUIDANCE_PROGRESS_FILE = "guidance-progress.yaml"     # in the nodes' working directory
+TUNING_FILE_SUFFIX = "-tuning.json"                     # likewise: mpc_node-tuning.json, guidance_node-tuning.json
 STALL_TIMEOUT_S = 30.0      # wall time without a new sample before a run is given up
 # Wall time without one more of the last samples before they are given up (and counted missing):
 # four graphs at once on two cores can starve a monitor for seconds, and a sample that comes late
@@ -198,6 +199,10 @@ class Supervisor:
                                           "-p", f"use_sim_time:={sim_time}"]
         # Guidance keeps its mission's progress here, so that a respawned one carries on (auv_guidance.core.progress).
         self._commands["guidance_node"] += ["-p", f"guidance.progress_file:={self._workdir / GUIDANCE_PROGRESS_FILE}"]
+        # The tuned nodes keep the values they were tuned to, so that a respawned one flies on with them.
+        for executable in ("guidance_node", "mpc_node"):
+            tuning_file = self._workdir / (executable + TUNING_FILE_SUFFIX)
+            self._commands[executable] += ["-p", f"sil.tuning_file:={tuning_file}"]
         self.processes, self.respawns = {}, dict.fromkeys(NODE_EXECUTABLES, 0)
         self._exited = []           # processes reported dead (reaped, kept for their group)
         self._logs = []

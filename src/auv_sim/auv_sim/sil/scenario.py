@@ -137,6 +137,9 @@ def load_scenario(preset, overrides=None):
                              f"{path.stem}: simulation.parameter_schedule")
     simulation.finish()
     sil = SilParameters.from_section(root.section("sil"))   # the graph's settings, used by the nodes
+    if sil.tuning_file:
+        raise ConfigError(f"{path.stem}: sil.tuning_file: {sil.tuning_file!r}: a run starts with its own parameters "
+                          "(`auv-sil run --processes` names a file for each respawned node); leave it empty")
     if sil.velocity_feedback == "commanded" and controller.kind != "mpc":
         raise ConfigError(f"{path.stem}: sil.velocity_feedback: commanded needs controller.type: mpc, got "
                           f"{controller.kind!r} (the overwrite sets the velocity to the MPC's commanded velocity "

@@ -61,7 +61,7 @@ class Plant:
 
     def __init__(self, vehicle: Vehicle, sample_time, integration_step, input_bound,
                  eta0=None, nu0=None):
-        substeps = sample_time / integration_step
+        substeps = sample_time / integration_step if integration_step > 0.0 else 0.0
         if integration_step <= 0.0 or abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
             raise ValueError(
                 f"plant.integration_step_s: {integration_step} must divide sample_time_s "

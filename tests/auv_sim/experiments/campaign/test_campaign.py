@@ -29,7 +29,7 @@ from auv_sim.experiments.campaign.runs import (
     run_id,
 )
 from auv_sim.experiments.campaign.sampling import draw_samples
-from auv_sim.experiments.campaign.spec import load_spec
+from auv_sim.experiments.campaign.spec import load_spec, parse_spec
 from auv_sim.experiments.campaign.store import ResultStore
 from auv_sim.sil.provenance import environment, environment_id
 
@@ -411,3 +411,20 @@ def test_an_empty_parameter_schedule_keeps_the_run_ids_campaigns_were_made_with(
     assert run_id("paper", {}) == run_id("paper", {"simulation.parameter_schedule": []})
     assert run_id("paper", {}) != run_id("paper", {"simulation.parameter_schedule": schedule})
     assert "parameter_changes" not in flatten_metrics({"parameter_changes": [{"time_s": 30.0}], "x": 1.0})
+
+
+def test_a_variant_can_retune_mid_run_and_its_row_is_the_scheduled_simulate(tmp_path, capsys):
+    schedule = [{"t_s": 5.0, "set": {"mpc.q": [20.0, 20.0, 20.0, 1.0, 1.0, 1.0]}}]
+    spec = parse_spec({"preset": "paper", "runs": 1, "seed": 3, "t_max_s": 15.0,
+                       "variants": {"as_is": {}, "retuned": {"simulation": {"parameter_schedule": schedule}}},
+                       "vary": {"waves.seed": {"integers": [1, 100]}}})
+    as_is, retuned = plan_runs(spec, draw_samples(spec))
+    assert as_is.run_id != retuned.run_id
+    row = execute(retuned)
+    assert row["cross_track_rms_m"] != execute(as_is)["cross_track_rms_m"]
+    # The row's command line reproduces it: the schedule goes through --set as YAML.
+    out = tmp_path / "metrics.json"
+    main([*shlex.split(retuned.command())[1:], "--json", str(out)])
+    replayed = json.loads(out.read_text())
+    assert replayed["cross_track_rms_m"] == row["cross_track_rms_m"]
+    assert [c["time_s"] for c in replayed["parameter_changes"]] == [5.0]

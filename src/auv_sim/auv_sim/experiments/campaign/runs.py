@@ -112,6 +112,7 @@ def run_id(preset, overrides):
     # A restarted guidance node's state, never a run's parameter (load_scenario refuses one): left
     # out, so that a campaign made before it was declared (as resume_file, then progress_file) keeps its ids.
     parameters.get("guidance", {}).pop("progress_file", None)
+    parameters.get("sil", {}).pop("tuning_file", None)         # likewise a respawned tuned node's
     # No schedule is the run as it was before schedules were declared: the same id, so that older
     # campaigns resume (a schedule, when there is one, is hashed with the rest).
     if not parameters.get("simulation", {}).get("parameter_schedule", True):
