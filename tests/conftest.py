@@ -1,5 +1,6 @@
 """Shared test setup: DDS confined to shared memory, and the paper runs computed once."""
 
+import itertools
 import os
 
 import pytest
@@ -36,8 +37,11 @@ def paper_run(paper_scenario):
 
 # ROS_DOMAIN_IDs for this pytest session: AUV_TEST_DOMAINS="FIRST-LAST" gives each of several
 # suites run at once a range of its own; by default 100-232, starting where this process id says.
+# The tests outnumber the domains: the range is handed out in turn, and once more from its start
+# when it runs out (a domain comes back only after every other one of the range has been used,
+# long after its test ended; what a killed test left in shared memory is removed before a graph).
 _first, _last = (int(v) for v in os.environ.get("AUV_TEST_DOMAINS", f"{100 + os.getpid() % 50}-232").split("-"))
-_domains = iter(range(_first, _last + 1))
+_domains = itertools.cycle(range(_first, _last + 1))
 _STALE = pytest.StashKey()
 
 

@@ -2,12 +2,15 @@
 one sample, recorded (the outcome, /parameter_events in the bag), and flies exactly what the same
 change scheduled at that sample flies in the plain loop; a refused set changes nothing."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rosbags.highlevel import AnyReader
 
+from auv_msgs_py.ros.node_support import StopRequest
 from auv_sim.graph.bringup import Graph, _run_to_the_end, finish_run_bag, open_run_bag, run_graph
 from auv_sim.recording.report import load_run
 from auv_sim.sil.scenario import load_scenario
@@ -128,9 +131,10 @@ def test_a_scheduled_change_is_set_on_the_nodes_parameters_and_announced(tmp_pat
     assert {("/mpc", "mpc.q"), ("/guidance", "guidance.circle_of_acceptance_m")} <= changed
 
 
-def test_a_respawned_mpc_flies_on_with_the_values_it_was_tuned_to(short_mission, domain_id):
-    scenario = load_scenario("paper", {"guidance": {"mission_file": str(short_mission)},
-                                       "simulation": {"t_max_s": 120.0}})
+def test_a_respawned_mpc_flies_on_with_the_values_it_was_tuned_to(tmp_path, domain_id):
+    far = tmp_path / "far.yaml"         # one waypoint 1 km away: the loop flies on however long this takes
+    far.write_text("frame_id: map\nwaypoints:\n  - {name: FAR, x: 1000.0, y: 0.0, z: -3.0}\n")
+    scenario = load_scenario("paper", {"guidance": {"mission_file": str(far)}, "simulation": {"t_max_s": 3000.0}})
     with Graph(scenario, processes=True, domain_id=domain_id) as graph:
         client_node = graph.attach(_client_node(graph))
         client = AsyncParameterClient(client_node, "mpc")
@@ -138,13 +142,17 @@ def test_a_respawned_mpc_flies_on_with_the_values_it_was_tuned_to(short_mission,
         assert graph.spin_until(lambda: (graph.monitor.latest_stamp or 0) >= SET_AFTER_NS, 120.0)
         future = client.set_parameters_atomically([Parameter("mpc.q", value=NEW_Q)])
         assert graph.spin_until(future.done, 30.0) and future.result().result.successful
-        assert graph.spin_until(lambda: graph.monitor.parameter_changes, 60.0), "the change was not reported"
+        kept = Path(graph._workdir.name) / "mpc_node-tuning.json"
+        assert graph.spin_until(kept.exists, 60.0), "the MPC kept no tuning file"
         graph.supervisor.processes["mpc_node"].kill()
         # The respawned node took its predecessor's values at its first sample (and reported them).
-        assert graph.spin_until(lambda: len(graph.monitor.parameter_changes) >= 2, 120.0), "no resumed values"
+        resumed = graph.spin_until(lambda: len(graph.monitor.parameter_changes) >= 2, 240.0)
+        assert resumed, "no resumed values; the MPC's log:\n" + graph.supervisor.log_tail("mpc_node", 40)
         ask = client.get_parameters(["mpc.q"])      # now to the respawned node's services
         assert graph.spin_until(ask.done, 30.0)
-        log = _run_to_the_end(graph, None, None)
+        stop = StopRequest(signals=())
+        stop.requested = True           # the run ends here: its log to this sample
+        log = _run_to_the_end(graph, None, stop)
     assert list(ask.result().values[0].double_array_value) == NEW_Q
     assert log.faults.count("node_restarts") == 1
     assert [(c.node, c.name, c.new) for c in log.parameter_changes] == [("mpc", "mpc.q", NEW_Q)]   # once
