@@ -145,11 +145,19 @@ def test_a_respawned_mpc_flies_on_with_the_values_it_was_tuned_to(tmp_path, doma
         kept = Path(graph._workdir.name) / "mpc_node-tuning.json"
         assert graph.spin_until(kept.exists, 60.0), "the MPC kept no tuning file"
         graph.supervisor.processes["mpc_node"].kill()
-        # The respawned node took its predecessor's values at its first sample (and reported them).
-        resumed = graph.spin_until(lambda: len(graph.monitor.parameter_changes) >= 2, 240.0)
-        assert resumed, "no resumed values; the MPC's log:\n" + graph.supervisor.log_tail("mpc_node", 40)
-        ask = client.get_parameters(["mpc.q"])      # now to the respawned node's services
-        assert graph.spin_until(ask.done, 30.0)
+        killed_at = graph.newest.refresh().stamp
+        # The respawned node flies (the loop is 2 s of sim time on): it took its predecessor's values
+        # at its first sample, which may be the very sample the first one took them at.
+        def resumed():
+            return ("flies on with the values of" in graph.supervisor.log_tail("mpc_node", 40)
+                    and (graph.newest.refresh().stamp or 0) > killed_at + 2_000_000_000)
+        log_tail = graph.supervisor.log_tail
+        assert graph.spin_until(resumed, 240.0), "no resumed MPC; its log:\n" + log_tail("mpc_node", 40)
+        for _ in range(6):                          # the respawned node's services, once discovery has them
+            ask = client.get_parameters(["mpc.q"])
+            if graph.spin_until(ask.done, 10.0):
+                break
+        assert ask.done(), "the respawned MPC's parameter services never answered"
         stop = StopRequest(signals=())
         stop.requested = True           # the run ends here: its log to this sample
         log = _run_to_the_end(graph, None, stop)
