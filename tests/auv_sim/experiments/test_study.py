@@ -54,12 +54,11 @@ def test_study_run_again_does_no_work(two_seed_study):
 
 def test_interrupted_study_restarts_to_the_same_csv(two_seed_study, tmp_path):
     out, _ = two_seed_study
-    interrupted = ResultStore(tmp_path / "interrupted")
-    interrupted.open()
     # What an interruption leaves: some batches written, one half-written, the rest missing.
     rows = sorted(ResultStore(out).rows(), key=lambda r: (r["variant"], r["sample"]))
-    interrupted.append(rows[:5])
-    (interrupted.parts / "part-killed.parquet.tmp").write_bytes(b"PAR1 half")
+    with ResultStore(tmp_path / "interrupted") as interrupted:
+        interrupted.append(rows[:5])
+        (interrupted.parts / "part-killed.parquet.tmp").write_bytes(b"PAR1 half")
     assert run_study(interrupted.directory, seeds=2, jobs=2, t_max=15.0, progress=False) == 2 * len(CONFIGURATIONS) - 5
     assert read_csv(interrupted.directory / "study.csv") == read_csv(out / "study.csv")
 

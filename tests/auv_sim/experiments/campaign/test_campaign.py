@@ -266,9 +266,8 @@ def test_ctrl_c_stops_in_order_keeping_the_finished_batches(spec_file, tmp_path,
 def test_a_changed_spec_keeps_only_the_rows_that_still_belong(reference, spec_file, tmp_path, capsys):
     _, rows, _, _ = reference
     out = tmp_path / "changed"
-    store = ResultStore(out)
-    store.open()
-    store.append(rows)
+    with ResultStore(out) as store:                     # made, and left for the campaign to take
+        store.append(rows)
     spec = yaml.safe_load(spec_file.read_text())
     spec["runs"] = SAMPLES // 2                         # samples 4..7 no longer belong
     spec["variants"].pop("nominal")                     # nor does the nominal variant
@@ -350,12 +349,11 @@ def test_rows_from_before_rows_carried_the_environment_still_load_resume_and_are
     committed = pq.read_table(Path(__file__).resolve().parents[4] / "docs" / "campaign" / "runs.parquet").to_pylist()
     assert not set(ENVIRONMENT_COLUMNS) & set(committed[0])
     assert environments(committed) == [{"environment_id": None, "runs": len(committed), "environment": None}]
-    store = ResultStore(tmp_path / "old")
-    store.open()
-    old = [{k: v for k, v in r.items() if k not in ENVIRONMENT_COLUMNS} for r in rows[:4]]
-    store.append(old)
-    store.append([elsewhere(r) for r in rows[4:6]])
-    store.append(rows[6:])
+    with ResultStore(tmp_path / "old") as store:
+        old = [{k: v for k, v in r.items() if k not in ENVIRONMENT_COLUMNS} for r in rows[:4]]
+        store.append(old)
+        store.append([elsewhere(r) for r in rows[4:6]])
+        store.append(rows[6:])
     assert main(["campaign", str(spec_file), "--out", str(store.directory), "--workers", "1"]) == 0
     printed = capsys.readouterr().out
     assert "0 run(s) flown now" in printed          # the same run_ids: every row kept
@@ -374,11 +372,10 @@ def test_audit_replays_rows_through_the_ros_graph_and_fails_on_a_difference(refe
     # (1e-9 passes, 1e-4 is named).
     for name, change, scale, status in (("same", None, 0.0, 0), ("tampered", None, 1e-12, 3),
                                         ("elsewhere", elsewhere, 1e-9, 0), ("elsewhere-beyond", elsewhere, 1e-4, 3)):
-        store = ResultStore(tmp_path / name)
-        store.open()
         changed = [{**r, "cross_track_rms_m": r["cross_track_rms_m"] * (1 + scale) if scale else r["cross_track_rms_m"]}
                    for r in rows]
-        store.append([change(r) for r in changed] if change else changed)
+        with ResultStore(tmp_path / name) as store:
+            store.append([change(r) for r in changed] if change else changed)
         assert main(["campaign", str(spec_file), "--out", str(store.directory), "--audit", "1",
                      "--domain-id", str(domain_id)]) == status
         captured = capfd.readouterr()      # capfd: rclpy's executor needs a real stderr

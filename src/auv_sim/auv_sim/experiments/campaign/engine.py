@@ -288,61 +288,60 @@ def run_campaign(spec, out, workers=None, scheduler=None, dashboard=False, batch
     started = time.monotonic()
     planned = plan_runs(spec, draw_samples(spec))
     check_plan(spec, planned)
-    store = ResultStore(out)
-    store.open()
-    recorded = store.recorded_spec()
-    spec_changed = recorded is not None and recorded != spec.to_dict()
-    kept, dropped, elsewhere = reconcile(store, spec, planned)
-    if spec_changed:
-        report(f"campaign: the spec changed since {out} was made: {len(kept)} row(s) still belong and are kept, "
-               f"{dropped} dropped")
-    if elsewhere:
-        report(f"campaign: {sum(elsewhere.values())} of the {len(kept)} row(s) kept were made in another environment "
-               f"than this one ({environment_id(environment())}): "
-               + ", ".join(f"{count} in {key or 'an unrecorded one'}" for key, count in elsewhere.items())
-               + f"; kept as they are (an audit compares them within {TOLERANCE_TEXT})")
-    store.record_spec(spec.to_dict())
-    missing = [run for run in planned if (run.variant, run.sample) not in kept]
-    outcome = CampaignOutcome(total=len(planned), already_done=len(kept), done_now=0, dropped=dropped,
-                              spec_changed=spec_changed, workers=0, wall_time_s=0.0)
-    if kept:
-        report(f"campaign: {len(kept)} of {len(planned)} run(s) done already, {len(missing)} to do")
-    if not missing:
+    with ResultStore(out) as store:       # held until the campaign ends: one writer at a time
+        recorded = store.recorded_spec()
+        spec_changed = recorded is not None and recorded != spec.to_dict()
+        kept, dropped, elsewhere = reconcile(store, spec, planned)
+        if spec_changed:
+            report(f"campaign: the spec changed since {out} was made: {len(kept)} row(s) still belong and are kept, "
+                   f"{dropped} dropped")
+        if elsewhere:
+            report(f"campaign: {sum(elsewhere.values())} of the {len(kept)} row(s) kept were made in another "
+                   f"environment than this one ({environment_id(environment())}): "
+                   + ", ".join(f"{count} in {key or 'an unrecorded one'}" for key, count in elsewhere.items())
+                   + f"; kept as they are (an audit compares them within {TOLERANCE_TEXT})")
+        store.record_spec(spec.to_dict())
+        missing = [run for run in planned if (run.variant, run.sample) not in kept]
+        outcome = CampaignOutcome(total=len(planned), already_done=len(kept), done_now=0, dropped=dropped,
+                                  spec_changed=spec_changed, workers=0, wall_time_s=0.0)
+        if kept:
+            report(f"campaign: {len(kept)} of {len(planned)} run(s) done already, {len(missing)} to do")
+        if not missing:
+            outcome.wall_time_s = time.monotonic() - started
+            return outcome
+        plan_by_key = {(run.variant, run.sample): run for run in planned}
+        from dask.distributed import as_completed
+        with _stop_signals() as stop, dask_client(workers or os.cpu_count(), scheduler, dashboard) as client:
+            info = client.scheduler_info()
+            outcome.workers = len(info["workers"])
+            outcome.addresses = (info["address"], *info["workers"])
+            size = batch_size or batch_size_for(len(missing), outcome.workers)
+            display = ProgressDisplay(len(planned), len(kept), progress_stream)
+            flying = time.monotonic()
+            futures = [client.submit(run_batch, missing[i:i + size], pure=False) for i in range(0, len(missing), size)]
+            try:
+                # with_results: Dask's event loop fetches each batch, so the main thread (where Ctrl-C and
+                # SIGTERM raise) never waits in Future.result(), whose sync() logs a NameError traceback
+                # from the loop when interrupted just as it starts (distributed 2026.11, utils.sync's cancel;
+                # about 1 Ctrl-C in 26). A failed batch still raises here with its own traceback.
+                for future, batch in as_completed(futures, with_results=True):
+                    if isinstance(batch, BaseException):
+                        raise batch             # a batch cancelled by someone else: not ours to fly
+                    rows = [complete_row(row, plan_by_key[(row["variant"], row["sample"])], spec.criteria)
+                            for row in batch]
+                    future.release()
+                    store.append(rows)
+                    outcome.done_now += len(rows)
+                    display.update(len(rows))
+                    stop.check()                # a stop whose exception a finalizer swallowed
+            except KeyboardInterrupt as exc:
+                client.cancel(futures)
+                display.close()
+                raise CampaignInterrupted(f"interrupted: {len(kept) + outcome.done_now} of {len(planned)} run(s) kept "
+                                          f"in {out}; run the same command again to finish",
+                                          getattr(exc, "signum", signal.SIGINT)) from None
+            display.close()
+            outcome.flying_time_s = time.monotonic() - flying
+            outcome.worker_peak_rss_mib = tuple(client.run(peak_rss_mib).values())
         outcome.wall_time_s = time.monotonic() - started
         return outcome
-    plan_by_key = {(run.variant, run.sample): run for run in planned}
-    from dask.distributed import as_completed
-    with _stop_signals() as stop, dask_client(workers or os.cpu_count(), scheduler, dashboard) as client:
-        info = client.scheduler_info()
-        outcome.workers = len(info["workers"])
-        outcome.addresses = (info["address"], *info["workers"])
-        size = batch_size or batch_size_for(len(missing), outcome.workers)
-        display = ProgressDisplay(len(planned), len(kept), progress_stream)
-        flying = time.monotonic()
-        futures = [client.submit(run_batch, missing[i:i + size], pure=False) for i in range(0, len(missing), size)]
-        try:
-            # with_results: Dask's event loop fetches each batch, so the main thread (where Ctrl-C and
-            # SIGTERM raise) never waits in Future.result(), whose sync() logs a NameError traceback
-            # from the loop when interrupted just as it starts (distributed 2026.11, utils.sync's cancel;
-            # about 1 Ctrl-C in 26). A failed batch still raises here with its own traceback.
-            for future, batch in as_completed(futures, with_results=True):
-                if isinstance(batch, BaseException):
-                    raise batch             # a batch cancelled by someone else: not ours to fly
-                rows = [complete_row(row, plan_by_key[(row["variant"], row["sample"])], spec.criteria)
-                        for row in batch]
-                future.release()
-                store.append(rows)
-                outcome.done_now += len(rows)
-                display.update(len(rows))
-                stop.check()                # a stop whose exception a finalizer swallowed
-        except KeyboardInterrupt as exc:
-            client.cancel(futures)
-            display.close()
-            raise CampaignInterrupted(f"interrupted: {len(kept) + outcome.done_now} of {len(planned)} run(s) kept "
-                                      f"in {out}; run the same command again to finish",
-                                      getattr(exc, "signum", signal.SIGINT)) from None
-        display.close()
-        outcome.flying_time_s = time.monotonic() - flying
-        outcome.worker_peak_rss_mib = tuple(client.run(peak_rss_mib).values())
-    outcome.wall_time_s = time.monotonic() - started
-    return outcome

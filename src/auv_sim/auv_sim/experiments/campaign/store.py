@@ -8,8 +8,14 @@ A part is written to a temporary name and renamed (os.replace), so it is whole o
 a campaign killed at any moment keeps every batch that finished. Parts are only added,
 except when the spec changed: then each part is rewritten without the rows that no longer
 belong to the campaign (and with their pass/fail re-read under the new criteria).
+
+One campaign writes a directory at a time: `open` takes an exclusive lock on DIR/.lock
+(flock, which the system drops when its holder exits, so a killed campaign leaves none),
+and a second one is refused naming the first's process. Two drivers would each fly the
+runs missing when they started, and write their rows twice.
 """
 
+import fcntl
 import json
 import os
 import uuid
@@ -18,20 +24,64 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from auv_msgs_py.core.params import ConfigError
+
 PARTS = "rows"
 TEMPORARY_SUFFIX = ".tmp"
+LOCK = ".lock"
+
+
+class StoreBusy(ConfigError):
+    """Another campaign is writing the directory (its process holds the store's lock)."""
 
 
 class ResultStore:
     def __init__(self, directory):
         self.directory = Path(directory)
         self.parts = self.directory / PARTS
+        self._lock = None               # the open lock file while this store writes
 
     def open(self):
-        """Create the directories; remove the temporary files a killed campaign may have left."""
+        """Create the directories and take the store's lock; then remove the temporary files a killed
+        campaign may have left (with the lock: never another campaign's part being written).
+
+        Raises
+        ------
+        StoreBusy
+            Naming the directory and the process that holds it.
+        """
         self.parts.mkdir(parents=True, exist_ok=True)
+        lock = open(self.directory / LOCK, "a+")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.seek(0)
+            holder = lock.read().strip() or "another process"
+            lock.close()
+            raise StoreBusy(f"--out {self.directory}: another campaign ({holder}) is writing it; wait for it to "
+                            "end, or give another --out") from None
+        lock.seek(0)
+        lock.truncate()
+        lock.write(f"pid {os.getpid()}\n")
+        lock.flush()
+        self._lock = lock
         for leftover in self.parts.glob(f"*{TEMPORARY_SUFFIX}"):
             leftover.unlink()
+
+    def close(self):
+        """Release the store's lock (exiting does too)."""
+        if self._lock is not None:
+            fcntl.flock(self._lock, fcntl.LOCK_UN)
+            self._lock.close()
+            self._lock = None
+
+    def __enter__(self):
+        self.open()
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
 
     def part_files(self):
         return sorted(self.parts.glob("part-*.parquet")) if self.parts.is_dir() else []
