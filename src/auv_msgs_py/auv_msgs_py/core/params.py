@@ -111,6 +111,32 @@ def nest(dotted, source=None):
     return nested
 
 
+def plain(value):
+    """A parameter value as Python numbers and lists (ROS hands arrays as array.array or tuples)."""
+    if isinstance(value, (list, tuple)) or type(value).__name__ == "array":
+        return [plain(item) for item in value]
+    return value
+
+
+def typed(name, value):
+    """A value as the declared kind of `name` holds it (2 -> 2.0 for a number, [1, 2] -> [1.0, 2.0] for a
+    vector), so that a change given in YAML and the same one over ROS are one value; anything the reader
+    must refuse (a bool, a string) is left as it is."""
+    value = plain(value)
+    try:
+        kind = declared(name).kind
+    except KeyError:
+        return value
+
+    def number(item):
+        return float(item) if isinstance(item, int) and not isinstance(item, bool) else item
+    if kind == "number":
+        return number(value)
+    if kind == "vector" and isinstance(value, list):
+        return [number(item) for item in value]
+    return value
+
+
 class Section:
     """Typed, checked access to one mapping of parameters.
 

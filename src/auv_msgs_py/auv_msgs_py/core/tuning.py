@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import yaml
 
-from auv_msgs_py.core.params import ConfigError, nest
+from auv_msgs_py.core.params import ConfigError, nest, typed
 from auv_msgs_py.core.schema import declared
 
 SCHEDULE = "simulation.parameter_schedule"
@@ -76,32 +76,6 @@ class ScheduledChange:
     def time_ns(self):
         """`time_s` in integer nanoseconds, the stamps' unit (auv_msgs_py.ros.conversions.sample_ns)."""
         return int(round(self.time_s * 1e9))
-
-
-def plain(value):
-    """A parameter value as Python numbers and lists (ROS hands arrays as array.array or tuples)."""
-    if isinstance(value, (list, tuple)) or type(value).__name__ == "array":
-        return [plain(item) for item in value]
-    return value
-
-
-def typed(name, value):
-    """A value as the declared kind of `name` holds it (2 -> 2.0 for a number, [1, 2] -> [1.0, 2.0] for a
-    vector), so that a change given in YAML and the same one over ROS are one value; anything the reader
-    must refuse (a bool, a string) is left as it is."""
-    value = plain(value)
-    try:
-        kind = declared(name).kind
-    except KeyError:
-        return value
-
-    def number(item):
-        return float(item) if isinstance(item, int) and not isinstance(item, bool) else item
-    if kind == "number":
-        return number(value)
-    if kind == "vector" and isinstance(value, list):
-        return [number(item) for item in value]
-    return value
 
 
 def refuse_unless_dynamic(name, source=None):
@@ -234,8 +208,9 @@ class Tuning:
         """Check `changes` whole (Tuning.check), and the schedule still to come after them (a live change
         the schedule's next entry would make unreadable is refused now, not mid-run), and keep them for
         the next sample."""
+        changes = {name: typed(name, value) for name, value in changes.items()}
         self.check(changes)
-        staged = {**self._staged, **{name: typed(name, value) for name, value in changes.items()}}
+        staged = {**self._staged, **changes}
         try:
             self.check_schedule({**self.values, **staged})
         except ConfigError as exc:

@@ -19,8 +19,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
-from auv_msgs_py.core.params import ConfigError
-from auv_msgs_py.core.tuning import plain
+from auv_msgs_py.core.params import ConfigError, plain
 from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, HARDWARE_ID, PARAMETER_CHANGES_KEY, BadMessage
 from auv_msgs_py.ros.parameters import default_parameters, describe, flatten
 from auv_msgs_py.ros.qos import WRITER_QOS

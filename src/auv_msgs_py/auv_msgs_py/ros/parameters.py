@@ -7,12 +7,19 @@ overrides them as usual. The node then reads its parameters back as the nested m
 cores' `from_section` readers validate against the same schema: one rule, one place.
 """
 
-import array
-
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import InvalidParameterValueException
 
-from auv_msgs_py.core.params import ConfigError, deep_merge, flatten, load_parameter_file, nest, package_config
+from auv_msgs_py.core.params import (
+    ConfigError,
+    deep_merge,
+    flatten,
+    load_parameter_file,
+    nest,
+    package_config,
+    plain,
+    typed,
+)
 from auv_msgs_py.core.schema import declared
 from auv_msgs_py.core.tuning import schedule_text
 from auv_msgs_py.core.vehicle import vehicle_file
@@ -35,6 +42,12 @@ def default_parameters(preset="paper"):
     """The nested defaults: vehicle.yaml merged with a preset (names as in the files)."""
     return deep_merge(load_parameter_file(vehicle_file()),
                       load_parameter_file(package_config("auv_sim") / f"{preset}.yaml"))
+
+
+def ros_value(name, value):
+    """A parameter's value as a node declares it: typed as its schema kind holds it (2000 -> 2000.0),
+    a schedule as its JSON text (a list of mappings is no ROS parameter type)."""
+    return schedule_text(value) if declared(name).kind == "schedule" else typed(name, value)
 
 
 def descriptor(name):
@@ -67,12 +80,8 @@ def declare_sections(node, sections, extra=()):
     defaults.update({name: "" for name in extra if name not in defaults and declared(name).kind == "schedule"})
     names = [name for name in defaults if name.split(".")[0] in sections or name in extra]
     for name in names:
-        default = defaults[name]
-        if declared(name).kind == "schedule":
-            default = schedule_text(default)    # a list of mappings is no ROS parameter type: its JSON
         try:
-            node.declare_parameter(name, default, descriptor(name))
+            node.declare_parameter(name, ros_value(name, defaults[name]), descriptor(name))
         except InvalidParameterValueException as exc:
             raise ConfigError(f"{name}: expected a value {declared(name).range_text()}: {exc}") from None
-    values = {name: node.get_parameter(name).value for name in names}
-    return nest({name: list(v) if isinstance(v, (array.array, tuple)) else v for name, v in values.items()})
+    return nest({name: plain(node.get_parameter(name).value) for name in names})

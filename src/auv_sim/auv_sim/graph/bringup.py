@@ -28,10 +28,9 @@ from rclpy.signals import SignalHandlerOptions
 from auv_guidance.guidance_node import GuidanceNode
 from auv_mpc.mpc_node import MpcNode
 from auv_msgs_py.core.frames import ned_to_enu
-from auv_msgs_py.core.tuning import SCHEDULE, schedule_text
 from auv_msgs_py.ros.conversions import sample_ns
 from auv_msgs_py.ros.dds import dds_environment, use_sil_dds
-from auv_msgs_py.ros.parameters import default_parameters, flatten, nest
+from auv_msgs_py.ros.parameters import flatten, nest, ros_value
 from auv_msgs_py.ros.shm import graph_domain, remove_stale_files
 from auv_msgs_py.ros.topics import PARAMETER_EVENTS, TOPIC_TYPES
 from auv_sim.graph.foxglove_bridge import FoxgloveBridge, FoxgloveParameters
@@ -62,23 +61,12 @@ class GraphFailure(RuntimeError):
 
 
 def ros_parameters(scenario: Scenario):
-    """The scenario's parameters, typed like the declared defaults (2000 -> 2000.0).
+    """The scenario's parameters as the nodes declare them (auv_msgs_py.ros.parameters.ros_value).
 
     Every value is already within its declared range: load_scenario checked each against the
     schema the nodes' descriptors come from, so no node process refuses its parameters (one that
     did would only die and be respawned)."""
-    declared = flatten(default_parameters())
-    typed = {}
-    for name, value in flatten(scenario.parameters).items():
-        default = declared.get(name)
-        if name == SCHEDULE:
-            value = schedule_text(value)        # a node's string parameter: its JSON text
-        elif isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        elif isinstance(default, list) and default and isinstance(default[0], float):
-            value = [float(v) for v in value]
-        typed[name] = value
-    return typed
+    return {name: ros_value(name, value) for name, value in flatten(scenario.parameters).items()}
 
 
 def write_parameter_file(parameters, path):
