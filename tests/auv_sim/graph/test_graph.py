@@ -17,7 +17,7 @@ from auv_mpc.mpc_node import MpcNode
 from auv_msgs_py.ros.conversions import odometry_msg, path_msg, reference_msg, wrench_msg
 from auv_msgs_py.ros.qos import LATCHED_QOS, STREAM_QOS
 from auv_msgs_py.ros.topics import DIAGNOSTICS, ODOM, REFERENCE, WAYPOINTS, WRENCH_CMD
-from auv_sim.graph.bringup import Graph, run_graph
+from auv_sim.graph.bringup import Graph, ros_parameters, run_graph
 from auv_sim.sil.metrics import metrics_from_log
 from auv_sim.sil.scenario import load_scenario
 from auv_sim.sil.simulation import simulate
@@ -69,6 +69,20 @@ def test_lockstep_graph_on_daqp_flies_the_plain_loops_trajectory(short_mission, 
     graph_log, monitor = run_graph(scenario, domain_id=domain_id)
     assert plain.complete and graph_log.complete and not monitor.faults
     assert set(graph_log.status) == {"optimal"}
+    assert_same_run(plain, graph_log)
+
+
+@pytest.mark.parametrize("processes", [False, True])
+def test_a_scalar_for_a_vector_reaches_the_nodes_as_the_plain_loop_reads_it(short_mission, domain_id, processes):
+    # `--set mpc.d_bar=0` (the CLI's own example): the plain loop broadcasts it, and so must the nodes'
+    # parameters; the graph raised a ROS type error (or a TypeError) for it before.
+    scenario = load_scenario("paper", {"guidance": {"mission_file": str(short_mission)}, "input_bound": 2000,
+                                       "mpc": {"d_bar": 0, "solver": "daqp"}, "simulation": {"t_max_s": 120.0}})
+    assert ros_parameters(scenario)["mpc.d_bar"] == [0.0] * 6
+    assert ros_parameters(scenario)["input_bound"] == [2000.0] * 6
+    plain = simulate(scenario)
+    graph_log, monitor = run_graph(scenario, processes=processes, domain_id=domain_id)
+    assert plain.complete and graph_log.complete and not monitor.faults
     assert_same_run(plain, graph_log)
 
 

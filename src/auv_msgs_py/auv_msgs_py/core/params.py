@@ -120,19 +120,22 @@ def plain(value):
 
 def typed(name, value):
     """A value as the declared kind of `name` holds it (2 -> 2.0 for a number, [1, 2] -> [1.0, 2.0] for a
-    vector), so that a change given in YAML and the same one over ROS are one value; anything the reader
-    must refuse (a bool, a string) is left as it is."""
+    vector, and a number for a vector broadcast to its length, as Section.vector reads it), so that a
+    value given in YAML and the same one over ROS are one value; anything the reader must refuse (a
+    bool, a string) is left as it is."""
     value = plain(value)
     try:
-        kind = declared(name).kind
+        entry = declared(name)
     except KeyError:
         return value
 
     def number(item):
         return float(item) if isinstance(item, int) and not isinstance(item, bool) else item
-    if kind == "number":
+    if entry.kind == "number":
         return number(value)
-    if kind == "vector" and isinstance(value, list):
+    if entry.kind == "vector" and isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = [value] * (entry.length[0] if isinstance(entry.length, tuple) else entry.length)
+    if entry.kind == "vector" and isinstance(value, list):
         return [number(item) for item in value]
     return value
 
