@@ -10,6 +10,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from scipy.stats import chi2
 
+from auv_guidance.core.navigation import DvlVelocity, ImuSample
 from auv_guidance.core.navigator import Navigator, pose_and_velocity_nees, read_navigation
 from auv_guidance.navigation_node import NavigationNode, filter_input
 from auv_msgs_py.core.clock import sample_ns
@@ -148,3 +149,27 @@ def test_over_dds_the_estimates_reach_a_subscriber_at_sample_boundaries(ros_cont
     executor.shutdown()
     assert len(stamps) >= 20 and all(stamp % sample_ns(1, SAMPLE_TIME) == 0 for stamp in stamps)
     assert stamps == sorted(set(stamps))
+
+
+def test_an_epochs_estimate_is_given_once_and_a_later_aid_improves_the_next():
+    """One stamp, one estimate (what lets the lockstep graph pair an estimate with its sample by stamp):
+    a DVL ping of 0.05 s that arrives after the epoch of 0.1 s was given leaves that epoch as given, and
+    the epoch of 0.2 s has it fused."""
+    setup, gravity = navigation_setup(), 9.8
+    at_rest = [ImuSample(12_500_000 * n, (0.0, 0.0, -gravity), (0.0, 0.0, 0.0)) for n in range(1, 17)]
+    ping = DvlVelocity(50_000_000, (0.3, 0.0, 0.0), np.eye(3) * 1e-4)
+
+    def navigator():
+        return Navigator(setup, SAMPLE_TIME, np.zeros(6), np.zeros(6))
+    late, without = navigator(), navigator()
+    late.take(at_rest[:8])
+    without.take(at_rest[:8])
+    given, taken_at = late.estimate()
+    late.take([ping])
+    again, taken_again = late.estimate()
+    assert (taken_at, taken_again) == (1, 1) and again is given
+    assert not np.array_equal(late.filter.estimate(100_000_000).state.velocity, given.state.velocity)  # it was fused
+    late.take(at_rest[8:])
+    without.take(at_rest[8:])
+    (next_epoch, at), (unaided, _) = late.estimate(), without.estimate()
+    assert at == 2 and next_epoch.state.velocity[0] > unaided.state.velocity[0] + 1e-3

@@ -127,9 +127,6 @@ CLI_CASES = {
                                     "navigation.gyro_noise_density_degps_per_sqrt_hz"),
     "a thruster vehicle through the graph": (["run", "--no-record", "--preset", "bluerov2"],
                                             "vehicle.actuators.kind"),
-    "the navigation filter through the graph": (
-        ["run", "--no-record", "--set", "navigation.enabled=true", "--set", "sensors.imu.enabled=true"],
-        "navigation.enabled: true"),
     "a fix that could arrive beyond the buffer": (
         ["simulate", "--set", "sensors.usbl.enabled=true", "--set", "sensors.usbl.max_range_m=20000"],
         "sensors.usbl.max_range_m: 20000 m"),

@@ -17,44 +17,69 @@ with `sil.tuning_file` a respawned node flies on with the values the one before 
 A SIGINT that lands while OSQP solves reaches the node's stop flag right after the solve
 (auv_mpc.core.qp_backends.OsqpBackend.solve), so the node stops at once.
 
-Latency-aware control (`controller.latency.enabled`, auv_mpc.core.latency) runs free-running
+Latency-aware control (`controller.latency.enabled`, auv_mpc.core.latency) free-running
 (`sil.lockstep: false`): each odometry's age is its header.stamp against the node's clock (sim
 time, /clock), both in samples (rounded to the nearest), and the controller plans from the state
 predicted from the measurement to the present over the inputs it applied; the observer pairs each
 measurement with the input at its own stamp. Navigation that stamps its estimates with their time
 (the navigation node, a vehicle's own) is what makes it matter: the plant stamps its odometry with
-the present. In lockstep the node refuses it, since the chain pairs the odometry and the reference
-by the present sample's stamp. Guidance plans from the odometry as it arrives, not from the MPC's
-prediction (a node of its own; its LOS point is then as far behind as the pose is old).
+the present. Guidance plans from the odometry as it arrives, not from the MPC's prediction (a node
+of its own; its LOS point is then as far behind as the pose is old).
+
+Lockstep with navigation (`navigation.enabled`: auv-sil run starts the navigation node): the node
+plans on the navigation's estimate instead of the plant's odometry, as the plain loop does. For each
+sample the navigation node says which estimate serves it (/auv/navigation/epoch: the sample's stamp
+and the estimate's, paired here with the /auv/navigation/odom of that stamp, whichever comes first;
+one stamp is one estimate, auv_guidance.core.navigator). With latency-aware control on, the estimate
+is predicted from its stamp to the sample. The state so made goes out on /auv/control/odom, stamped
+with the sample, and guidance (remapped onto it) answers it with the sample's reference: the plain
+loop's order (predict, then guide, then solve), each link waiting for the one before. Without
+navigation, lockstep latency-aware control is refused: the plant stamps its odometry with the present,
+so there is no age to read.
 """
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from sensor_msgs.msg import TimeReference
 
 from auv_mpc.core.controller import build_controller, read_controller, retuned
 from auv_msgs_py.core.clock import sample_ns
 from auv_msgs_py.core.params import ConfigError, Section, SilParameters, flatten
 from auv_msgs_py.core.tuning import SCHEDULE, read_schedule
 from auv_msgs_py.ros.conversions import REFERENCE_KEY, REFERENCE_STAMP_KEY, BadMessage, reference_text
+from auv_msgs_py.ros.navigation_messages import epoch_from_msg
 from auv_msgs_py.ros.node_support import ERROR, OK, WARN, Diagnostics, LiveTuning, StampGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
 from auv_msgs_py.ros.qos import INPUT_QOS, WRITER_QOS
-from auv_msgs_py.ros.topics import DISTURBANCE_ESTIMATE, ODOM, REFERENCE, WRENCH_CMD
-from auv_msgs_py.ros.wire import read_odometry, read_reference, wrench_data
+from auv_msgs_py.ros.topics import (
+    CONTROL_ODOM,
+    DISTURBANCE_ESTIMATE,
+    NAVIGATION_EPOCH,
+    NAVIGATION_ODOM,
+    ODOM,
+    REFERENCE,
+    WRENCH_CMD,
+)
+from auv_msgs_py.ros.wire import odometry_data, read_odometry, read_reference, wrench_data
 
 SECTIONS = ("vehicle", "sample_time_s", "input_bound", "controller", "mpc", "sil")
 # The odometry's latency: what controller.observer.delay_samples: -1 stands for.
 ODOMETRY_DELAY_PARAMETER = "sensors.odometry.delay_samples"
+# Lockstep: plan on the navigation node's estimates (the chain of auv-sil run with navigation).
+NAVIGATION_PARAMETER = "navigation.enabled"
+# Estimates kept for an epoch still to come [count]: one arrives per sample, its epoch right after it.
+KEPT_ESTIMATES = 64
 
 
 class MpcNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mpc", **kwargs)
-        declared = declare_sections(self, SECTIONS, extra=(ODOMETRY_DELAY_PARAMETER, SCHEDULE))
+        declared = declare_sections(self, SECTIONS, extra=(ODOMETRY_DELAY_PARAMETER, NAVIGATION_PARAMETER, SCHEDULE))
         root = Section(declared)
         odometry_delay = root.section("sensors").section("odometry").integer("delay_samples")   # the observer's -1
+        navigation = root.section("navigation").flag("enabled")
         setup = read_controller(root, odometry_delay)
         self._sil = SilParameters.from_section(root.section("sil"))
         schedule = read_schedule(root.section("simulation").schedule("parameter_schedule"), SCHEDULE)
@@ -64,12 +89,14 @@ class MpcNode(Node):
         if choice.oracle:
             raise ConfigError("controller.oracle: true needs the plant's model error and the true current, which "
                               "the plain loop (auv-sil simulate) hands the controller; a node has neither")
-        if choice.latency.enabled and self._sil.lockstep:
+        if choice.latency.enabled and self._sil.lockstep and not navigation:
             raise ConfigError("controller.latency.enabled: true needs each measurement's own stamp, which the "
-                              "lockstep chain's odometry does not carry (it is stamped with the present sample); "
-                              "fly it free-running (sil.lockstep: false) on a navigation that stamps its "
-                              "estimates, or in the plain loop (auv-sil simulate, campaigns)")
+                              "plant's odometry in lockstep does not carry (it is stamped with the present sample); "
+                              "fly it on the navigation filter (navigation.enabled: true), free-running "
+                              "(sil.lockstep: false) on a navigation that stamps its estimates, or in the plain "
+                              "loop (auv-sil simulate, campaigns)")
         self._latency = choice.latency.enabled
+        self._chain = navigation and self._sil.lockstep     # plan on the navigation's estimates, sample by sample
         self._mpc = build_controller(setup)
         self._wrench = self.create_publisher(WrenchStamped, WRENCH_CMD, WRITER_QOS[WRENCH_CMD])
         self._estimate = (self.create_publisher(WrenchStamped, DISTURBANCE_ESTIMATE, WRITER_QOS[DISTURBANCE_ESTIMATE])
@@ -78,13 +105,21 @@ class MpcNode(Node):
         self._diagnostics = Diagnostics(self)
         self._tuning = LiveTuning(self, tuning, self._diagnostics, self._sil.tuning_file)
         # Raw: odometry and reference come as CDR bytes, the wrench goes as bytes (auv_msgs_py.ros.wire).
-        self.create_subscription(Odometry, ODOM, self._on_odometry, INPUT_QOS, raw=True)
+        if self._chain:
+            self._estimates = {}            # the navigation's estimates by stamp [ns]: (eta, nu)
+            self._epoch = None              # (sample, estimate stamp) [ns] of an epoch still to be planned
+            self._planned = None            # (sample stamp [ns], its /auv/control/odom) last planned
+            self._control = self.create_publisher(Odometry, CONTROL_ODOM, WRITER_QOS[CONTROL_ODOM])
+            self.create_subscription(Odometry, NAVIGATION_ODOM, self._on_estimate, INPUT_QOS, raw=True)
+            self.create_subscription(TimeReference, NAVIGATION_EPOCH, self._on_epoch, INPUT_QOS)
+        else:
+            self.create_subscription(Odometry, ODOM, self._on_odometry, INPUT_QOS, raw=True)
         self.create_subscription(PoseStamped, REFERENCE, self._on_reference, INPUT_QOS, raw=True)
         self._state = None              # (stamp, eta, nu)
         self._reference = None          # (stamp, y_ref)
         self._solved = None             # (stamp, serialized wrench) of the last solve
         self._refused = 0
-        self._stamps = StampGate(self, self._diagnostics, ODOM)
+        self._stamps = StampGate(self, self._diagnostics, NAVIGATION_EPOCH if self._chain else ODOM)
         self.get_logger().info(f"minimax MPC, N = {params.horizon}, Nu = {params.control_horizon}, "
                                f"d_bar = {params.d_bar.tolist()}" if choice.kind == "mpc" else
                                f"PID baseline, wn = {choice.pid.natural_frequency.tolist()} rad/s")
@@ -98,6 +133,48 @@ class MpcNode(Node):
         if not self._stamps.admit(stamp):
             return
         self._state = (stamp, eta, nu)
+        self._act()
+
+    def _on_estimate(self, data):
+        try:
+            stamp, eta, nu = read_odometry(data)
+        except BadMessage as error:
+            self._diagnostics.drop(NAVIGATION_ODOM, error)
+            return
+        self._estimates[stamp] = (eta, nu)
+        if len(self._estimates) > KEPT_ESTIMATES:
+            del self._estimates[min(self._estimates)]
+        self._plan()
+
+    def _on_epoch(self, msg):
+        try:
+            sample, estimate_stamp = epoch_from_msg(msg)
+        except BadMessage as error:
+            self._diagnostics.drop(NAVIGATION_EPOCH, error)
+            return
+        if self._planned is not None and sample <= self._planned[0]:
+            if sample == self._planned[0]:      # a re-sent sample: the same state and wrench again
+                self._control.publish(self._planned[1])
+                self._act()
+            return                              # an epoch planned before (a respawned navigation's replay)
+        if self._stamps.admit(sample):
+            self._epoch = (sample, estimate_stamp)
+            self._plan()
+
+    def _plan(self):
+        """The sample's state, once its epoch and estimate are both here: predicted to the sample by
+        latency-aware control, published for guidance, and solved on with the sample's reference."""
+        if self._epoch is None or self._epoch[1] not in self._estimates:
+            return
+        sample, estimate_stamp = self._epoch
+        self._epoch = None
+        eta, nu = self._estimates[estimate_stamp]
+        if self._latency:
+            taken_at, now = round(estimate_stamp / self._sample_ns), round(sample / self._sample_ns)
+            eta, nu = self._mpc.present(eta, nu, taken_at, now)
+        self._state = (sample, eta, nu)
+        self._planned = (sample, odometry_data(eta, nu, sample))
+        self._control.publish(self._planned[1])
         self._act()
 
     def _on_reference(self, data):
@@ -131,7 +208,7 @@ class MpcNode(Node):
         parsed, changes = self._tuning.take(stamp)  # what was set since the last solve, or is scheduled now
         if parsed is not None:
             self._mpc = retuned(self._mpc, parsed, changes)
-        if self._latency:       # the state predicted from the measurement's stamp to the present sample
+        if self._latency and not self._chain:   # the state predicted from the measurement's stamp to the present
             now = round(self.get_clock().now().nanoseconds / self._sample_ns)
             eta, nu = self._mpc.present(eta, nu, min(round(stamp / self._sample_ns), now), now)
         result = self._mpc.solve(eta, nu, y_ref)

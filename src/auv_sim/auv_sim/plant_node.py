@@ -30,7 +30,9 @@ The navigation sensors that are on (sensors.imu, .dvl, .depth, .usbl) measure at
 integration steps; after each sample the plant publishes, after the state, every measurement that
 has arrived by the sample's end, each stamped with the time it was taken (auv_msgs_py.ros.
 navigation_messages): an IMU measurement of t_k + j h goes out at t_k+1, a position fix some
-samples after its stamp (its acoustic travel time and processing).
+samples after its stamp (its acoustic travel time and processing). In lockstep it also publishes, with
+each sample's state, the sample's handover (/auv/sensors/handover): the topic and stamp of every
+measurement that sample brought, in the order measured, for the navigation node of the lockstep chain.
 The transform tree (REP 105, auv_msgs_py.core.frames): map -> odom once on /tf_static, and odom -> base_link
 on /tf with every /auv/odom message it publishes (the same pose, the same stamp), where tf2_msgs is
 importable. tf2_msgs is not on PyPI: without it the plant cannot publish /tf over DDS, says so once on its
@@ -56,7 +58,7 @@ from auv_msgs_py.core.frames import as_measured
 from auv_msgs_py.core.params import Section, SilParameters
 from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.markers import PathTrail
-from auv_msgs_py.ros.navigation_messages import dvl_msg, imu_msg, position_fix_msg, pressure_msg
+from auv_msgs_py.ros.navigation_messages import dvl_msg, handover_data, imu_msg, position_fix_msg, pressure_msg
 from auv_msgs_py.ros.node_support import OK, Diagnostics, run_node
 from auv_msgs_py.ros.parameters import declare_sections
 from auv_msgs_py.ros.qos import INPUT_QOS, TRANSFORM_WRITER_QOS, WRITER_QOS
@@ -72,6 +74,7 @@ from auv_msgs_py.ros.topics import (
     PATH_FLOWN,
     POSITION_FIX,
     PRESSURE,
+    SENSOR_HANDOVER,
     TF,
     TF_STATIC,
     WRENCH_APPLIED,
@@ -136,9 +139,15 @@ class PlantNode(Node):
         self._current_out = None if self._world.current is None else self.create_publisher(TwistStamped, CURRENT,
                                                                                       WRITER_QOS[CURRENT])
         on = config.navigation.enabled()
-        self._measurements = {kind: (self.create_publisher(message_type, topic, WRITER_QOS[topic]), build)
+        self._measurements = {kind: (self.create_publisher(message_type, topic, WRITER_QOS[topic]), build, topic)
                               for kind, (sensor, topic, message_type, build) in NAVIGATION_TOPICS.items()
                               if sensor in on}
+        # Lockstep with the navigation sensors on: each sample's handover names what it brought, so that the
+        # navigation node fuses exactly that before it answers the sample (auv_msgs_py.ros.navigation_messages).
+        self._handover = None
+        if self._measurements and self._sil.lockstep:
+            self._handover_out = self.create_publisher(DiagnosticArray, SENSOR_HANDOVER, WRITER_QOS[SENSOR_HANDOVER])
+            self._handover = handover_data(sample_ns(0, self._sample_time), [])
         self._trail = PathTrail(every=round(1.0 / self._sample_time))      # one pose per second of sim time
         self._tf = None
         if TFMessage is None:
@@ -198,6 +207,8 @@ class PlantNode(Node):
             self._truth.publish(odometry_data(self._plant.eta, self._plant.nu, stamp))
         if self._tf is not None:
             self._tf.publish(odometry_transform_data(odometry))
+        if self._handover is not None:
+            self._handover_out.publish(self._handover)
         if self._trail.add(self._k, self._plant.eta, stamp):
             self._path.publish(self._trail.data)
         self._last_sent = time.monotonic()
@@ -303,9 +314,12 @@ class PlantNode(Node):
             return
         self._k += 1
         self._sample_started = time.monotonic()
+        if self._handover is not None:
+            self._handover = handover_data(self.stamp, [(self._measurements[type(measurement)][2], measurement.stamp_ns)
+                                                        for measurement in sample.measurements])
         self._publish_state()
         for measurement in sample.measurements:
-            publisher, build = self._measurements[type(measurement)]
+            publisher, build, _ = self._measurements[type(measurement)]
             publisher.publish(build(measurement))
         if self._k >= self._last_sample:        # the plain loop's last sample: it solves no more
             self._end(f"t_max = {self.stamp * 1e-9:.2f} s reached")

@@ -13,13 +13,18 @@ from auv_msgs_py.ros.navigation_messages import (
     UNMEASURED_VARIANCE,
     dvl_from_msg,
     dvl_msg,
+    epoch_from_msg,
+    epoch_msg,
+    handover_data,
     imu_from_msg,
     imu_msg,
     position_fix_from_msg,
     position_fix_msg,
     pressure_from_msg,
     pressure_msg,
+    read_handover,
 )
+from auv_msgs_py.ros.wire import diagnostic_array_data
 
 STAMP = 1_612_500_000       # 1.6125 s: an integration step's stamp between two samples
 
@@ -99,3 +104,25 @@ def test_negative_variances_and_other_frames_are_refused():
     fix.header.frame_id = "odom"
     with pytest.raises(BadMessage, match="expected 'map'"):
         position_fix_from_msg(fix)
+
+
+def test_a_handover_keeps_its_measurements_order_and_an_epoch_its_two_stamps():
+    entries = [("/auv/imu", 1_512_500_000), ("/auv/dvl", 1_400_000_000), ("/auv/imu", 1_525_000_000),
+               ("/auv/position_fix", 900_000_000)]
+    data = handover_data(1_600_000_000, entries)
+    assert read_handover(data) == (1_600_000_000, entries)
+    assert read_handover(handover_data(0, [])) == (0, [])
+    epoch = deserialize_message(serialize_message(epoch_msg(1_600_000_000, 1_400_000_000)), type(epoch_msg(0, 0)))
+    assert epoch.source == "navigation" and epoch_from_msg(epoch) == (1_600_000_000, 1_400_000_000)
+
+
+@pytest.mark.parametrize("values, field", [({"0": "/auv/imu twelve"}, "status[0].values[0]"),
+                                           ({"1": "/auv/imu 12"}, "status[0].values[0]"),
+                                           ({"0": "/auv/imu 12", "1": ""}, "status[0].values[1]")])
+def test_an_unusable_handover_is_refused_naming_its_field(values, field):
+    with pytest.raises(BadMessage, match=field.replace("[", r"\[").replace("]", r"\]")):
+        read_handover(diagnostic_array_data(0, [(b"\x00", "sensors", "", "auv", values)]))
+    with pytest.raises(BadMessage, match="status"):
+        read_handover(diagnostic_array_data(0, [(b"\x00", "plant", "", "auv", {})]))
+    with pytest.raises(BadMessage, match="time_ref"):
+        epoch_from_msg(epoch_msg(100, 200))        # an estimate from after the sample it serves

@@ -203,6 +203,7 @@ class Navigator:
         self.refused = 0
         self.refusal = None
         self._newest_imu_ns = None      # the newest IMU sample's stamp [ns]
+        self._given = None              # (estimate, taken_at) last given: an epoch's estimate is given once
         # Until the filter starts at its first fix: the attitudes, IMU samples and DVL velocities of
         # the buffer's span, to start it with the ones of the fix's own time.
         self._attitudes, self._rates, self._velocities = [], [], []
@@ -293,6 +294,12 @@ class Navigator:
         (an aid stamped after the newest IMU sample is fused, but the estimate is not carried past the
         IMU: beyond it, latency-aware control's model predicts better than a held IMU sample).
 
+        Each boundary's estimate is given as it was when the IMU first reached it, again until the IMU
+        reaches the next: a navigation publishes each epoch once (an aid fused later into an epoch
+        already given improves the next one). So one stamp always means one estimate, which is what
+        lets the lockstep graph pair the navigation node's estimate with the sample it serves by its
+        stamp (auv_guidance.navigation_node).
+
         Returns
         -------
         estimate : NavigationEstimate or None
@@ -304,7 +311,9 @@ class Navigator:
         if not self.filter.initialised:
             return None, None
         taken_at = self._newest_imu_ns // sample_ns(1, self.sample_time)
-        return self.filter.estimate(sample_ns(taken_at, self.sample_time)), taken_at
+        if self._given is None or self._given[1] != taken_at:
+            self._given = (self.filter.estimate(sample_ns(taken_at, self.sample_time)), taken_at)
+        return self._given
 
 
 def _latest_before(kept, stamp_ns):

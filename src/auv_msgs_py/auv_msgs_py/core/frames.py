@@ -476,6 +476,20 @@ def eta_to_pose_enu(eta):
     return np.array(_swap_ned_enu(float(eta[0]), float(eta[1]), float(eta[2]))), np.array(_quaternion_of_rows(rows))
 
 
+def launch_eta(position_enu, yaw_enu_deg):
+    """The launch pose, NED eta, of a level vehicle at `position_enu` heading `yaw_enu_deg`.
+
+    One reading of `plant.initial_position_m` and `plant.initial_yaw_deg` (map ENU [m], ENU heading
+    [deg]): the plant starts there, and a navigation started at the launch starts from it.
+
+    Examples
+    --------
+    >>> (launch_eta([10.0, 5.0, -2.0], 90.0) + 0.0).round(12).tolist()      # north in ENU: yaw 0 in NED
+    [5.0, 10.0, 2.0, 0.0, 0.0, 0.0]
+    """
+    return pose_enu_to_eta(position_enu, quaternion_from_euler(0.0, 0.0, np.radians(yaw_enu_deg)))
+
+
 def pose_enu_to_eta(position_enu, quat_enu_flu):
     """NED/FRD eta from a pose in map/base_link (position ENU, quaternion [x y z w]).
 

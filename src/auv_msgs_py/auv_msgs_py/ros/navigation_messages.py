@@ -16,8 +16,9 @@ measurement in the dynamics' frames: what a navigation filter's node hands its c
 """
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseWithCovarianceStamped, TwistWithCovarianceStamped
-from sensor_msgs.msg import FluidPressure, Imu
+from sensor_msgs.msg import FluidPressure, Imu, TimeReference
 
 from auv_msgs_py.core.bounds import ANGULAR_VELOCITY_LIMIT_RADPS, LINEAR_VELOCITY_LIMIT_MPS, POSITION_LIMIT_M
 from auv_msgs_py.core.frames import (
@@ -32,6 +33,7 @@ from auv_msgs_py.core.frames import (
     pose_enu_to_eta,
 )
 from auv_msgs_py.ros.conversions import (
+    HARDWARE_ID,
     BadMessage,
     _finite,
     _frame,
@@ -41,6 +43,7 @@ from auv_msgs_py.ros.conversions import (
     stamp_ns,
     time_msg,
 )
+from auv_msgs_py.ros.wire import diagnostic_array_data, read_diagnostic_array
 
 # The variance of what a message carries but the sensor does not measure [rad^2, rad^2/s^2]:
 # a standard deviation of 1000, nothing known.
@@ -209,3 +212,61 @@ def position_fix_from_msg(msg):
     position = _finite(_xyz(msg.pose.pose.position), "pose.pose.position", POSITION_LIMIT_M, "m")
     east, north, down = _variances(msg.pose.covariance, 6, "pose.covariance", 3)
     return stamp_ns(msg.header.stamp), enu_to_ned(position), np.array([north, east, down])
+
+
+# The lockstep chain with navigation (auv_msgs_py.ros.topics: SENSOR_HANDOVER, NAVIGATION_EPOCH). DDS orders
+# the samples of one topic, not those of several: the handover names what a sample brought on every
+# sensor topic, so that the navigation node fuses exactly that, in the plant's order, however the
+# topics interleave on their way.
+HANDOVER_STATUS = "sensors"
+EPOCH_SOURCE = "navigation"
+
+
+def handover_data(stamp, entries):
+    """The plant's handover of sample `stamp` [ns], a diagnostic_msgs/DiagnosticArray, serialized.
+
+    Parameters
+    ----------
+    stamp : int
+        The sample's time [ns].
+    entries : sequence of (str, int)
+        The measurements handed over since the sample before, in the order the plant measured them:
+        each its topic and its header.stamp [ns].
+    """
+    values = {str(index): f"{topic} {measured}" for index, (topic, measured) in enumerate(entries)}
+    return diagnostic_array_data(stamp, [(DiagnosticStatus.OK, HANDOVER_STATUS, f"{len(entries)} measurements",
+                                          HARDWARE_ID, values)])
+
+
+def read_handover(data):
+    """(sample stamp [ns], [(topic, stamp [ns])] in order) of a serialized handover; BadMessage naming the
+    field for any other."""
+    stamp, statuses = read_diagnostic_array(data)
+    if len(statuses) != 1 or statuses[0].name != HANDOVER_STATUS:
+        raise BadMessage("status", f"not one '{HANDOVER_STATUS}' status", "not a handover")
+    values = statuses[0].values
+    entries = []
+    for index in range(len(values)):
+        topic, _, measured = values.get(str(index), "").partition(" ")
+        if not topic or not measured.isdigit():
+            raise BadMessage(f"status[0].values[{index}]", f"{values.get(str(index))!r} is not 'topic stamp_ns'",
+                             "not a handover")
+        entries.append((topic, int(measured)))
+    return stamp, entries
+
+
+def epoch_msg(stamp, estimate_stamp):
+    """sensor_msgs/TimeReference: the estimate stamped `estimate_stamp` [ns] serves the sample `stamp` [ns]."""
+    msg = TimeReference(source=EPOCH_SOURCE)
+    msg.header.stamp = time_msg(stamp)
+    msg.time_ref = time_msg(estimate_stamp)
+    return msg
+
+
+def epoch_from_msg(msg):
+    """(sample stamp [ns], estimate stamp [ns]) of a TimeReference, checked: the estimate is not of the future."""
+    present, estimate = stamp_ns(msg.header.stamp), stamp_ns(msg.time_ref)
+    if estimate > present:
+        raise BadMessage("time_ref", f"{estimate * 1e-9:.3f} s is after the sample's {present * 1e-9:.3f} s",
+                         "in the future")
+    return present, estimate

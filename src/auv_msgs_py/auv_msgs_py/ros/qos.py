@@ -83,8 +83,9 @@ WRITER_QOS = {
     topics.DISTURBANCE_ESTIMATE: STREAM_QOS, topics.DIAGNOSTICS: STREAM_QOS,
     # The navigation sensors' measurements are a stream like the state: none lost, a late listener gets them.
     topics.IMU: STREAM_QOS, topics.DVL: STREAM_QOS, topics.PRESSURE: STREAM_QOS, topics.POSITION_FIX: STREAM_QOS,
-    # The navigation node's estimate: a stream of its own (not in the lockstep chain).
-    topics.NAVIGATION_ODOM: STREAM_QOS,
+    # The navigation node's estimate, and with navigation the lockstep chain's own three: streams like the state.
+    topics.NAVIGATION_ODOM: STREAM_QOS, topics.SENSOR_HANDOVER: STREAM_QOS, topics.NAVIGATION_EPOCH: STREAM_QOS,
+    topics.CONTROL_ODOM: STREAM_QOS,
 }
 # The transform tree's writers (topics.TRANSFORM_TOPICS), and the durability a bag records each with
 # (rosbag2 writes the publisher's offered profile: /tf_static transient-local).

@@ -22,7 +22,7 @@ from geometry_msgs.msg import (
 )
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu
+from sensor_msgs.msg import FluidPressure, Imu, TimeReference
 from visualization_msgs.msg import MarkerArray
 
 # A ROS install's (ros-jazzy-tf2-msgs); PyPI has no tf2_msgs.
@@ -51,6 +51,12 @@ DVL = "/auv/dvl"
 PRESSURE = "/auv/pressure"
 POSITION_FIX = "/auv/position_fix"
 NAVIGATION_ODOM = "/auv/navigation/odom"   # the navigation filter's estimate (auv_guidance navigation_node)
+# The lockstep chain with navigation (navigation.enabled under `auv-sil run`): the plant's list of the
+# measurements it handed over at each sample, the navigation node's answer to it (which estimate serves
+# that sample), and the state guidance and the controller plan from at the sample (the MPC node's).
+SENSOR_HANDOVER = "/auv/sensors/handover"
+NAVIGATION_EPOCH = "/auv/navigation/epoch"
+CONTROL_ODOM = "/auv/control/odom"
 # rclpy's own (rcl_interfaces/msg/ParameterEvent, volatile): every node says there what was set on it.
 # Not one of the graph's data topics: a run's bag records it beside them (its writers are not ours).
 PARAMETER_EVENTS, PARAMETER_EVENTS_TYPE = "/parameter_events", "rcl_interfaces/msg/ParameterEvent"
@@ -73,7 +79,8 @@ TOPIC_TYPES = {ODOM: Odometry, REFERENCE: PoseStamped, WRENCH_CMD: WrenchStamped
                DIAGNOSTICS: DiagnosticArray, CLOCK: Clock, MARKERS: MarkerArray, PATH_FLOWN: Path,
                CURRENT: TwistStamped, GROUND_TRUTH: Odometry, DISTURBANCE_ESTIMATE: WrenchStamped,
                IMU: Imu, DVL: TwistWithCovarianceStamped, PRESSURE: FluidPressure,
-               POSITION_FIX: PoseWithCovarianceStamped, NAVIGATION_ODOM: Odometry}
+               POSITION_FIX: PoseWithCovarianceStamped, NAVIGATION_ODOM: Odometry, SENSOR_HANDOVER: DiagnosticArray,
+               NAVIGATION_EPOCH: TimeReference, CONTROL_ODOM: Odometry}
 # What each topic carries, who publishes it and in which frame (auv_msgs_py.core.frames): the
 # documentation's topic reference is generated from this table and the two above.
 TOPIC_DESCRIPTIONS = {
@@ -107,7 +114,15 @@ TOPIC_DESCRIPTIONS = {
                   "with its variance; the orientation is not measured (identity, variance 1e6)",
     NAVIGATION_ODOM: "navigation_node (auv_guidance): the navigation filter's estimate of the sensors above, at each "
                      "sample boundary its IMU reaches, stamped with that time (map ENU pose, base_link FLU twist), "
-                     "with the filter's covariances; from its first position fix on",
+                     "with the filter's covariances; from its first position fix on (at the launch, in lockstep)",
+    SENSOR_HANDOVER: "plant (lockstep, with the navigation sensors on): at each sample, header.stamp its time, the "
+                     "measurements it handed over since the sample before, in their order (key: their index, value: "
+                     "topic and stamp [ns]); what the navigation node fuses before it answers the sample",
+    NAVIGATION_EPOCH: "navigation_node (lockstep): which estimate serves the sample of header.stamp (time_ref: the "
+                      "stamp of its /auv/navigation/odom), once the sample's measurements are fused",
+    CONTROL_ODOM: "MPC (lockstep, with navigation): the state guidance and the controller plan from at the sample of "
+                  "header.stamp: the navigation estimate, predicted to the sample by latency-aware control when it is "
+                  "on (map ENU pose, base_link FLU twist)",
 }
 # State that a late joiner must still get (transient-local): the mission, its progress, its picture.
 LATCHED_TOPICS = frozenset({WAYPOINTS, MISSION_STATUS, MARKERS, PATH_FLOWN})

@@ -1,11 +1,11 @@
 """Bring up the SIL graph for one scenario, run it to mission complete or t_max, shut it down.
 
-In-process (default): the plant, guidance and MPC nodes and a monitor on one executor
-in a context of their own. `processes=True`: the three installed node executables as
-separate OS processes talking over DDS (shared memory only, auv_sim.graph.supervisor),
-the monitor in this process. Either way the nodes get the scenario's parameters
-(overrides included) and the result is a RunLog made from what the monitor heard on
-the topics.
+In-process (default): the plant, guidance and MPC nodes (and with navigation.enabled the navigation
+node, guidance then remapped onto the MPC's /auv/control/odom) and a monitor on one executor in a
+context of their own. `processes=True`: the installed node executables as separate OS processes
+talking over DDS (shared memory only, auv_sim.graph.supervisor), the monitor in this process. Either
+way the nodes get the scenario's parameters (overrides included) and the result is a RunLog made
+from what the monitor heard on the topics.
 """
 
 import signal
@@ -19,6 +19,7 @@ from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from auv_guidance.guidance_node import GuidanceNode
+from auv_guidance.navigation_node import NavigationNode
 from auv_mpc.mpc_node import MpcNode
 from auv_msgs_py.core.clock import sample_ns
 from auv_msgs_py.ros.dds import use_sil_dds
@@ -28,12 +29,15 @@ from auv_sim.graph.failure import GraphFailure
 from auv_sim.graph.foxglove_bridge import FoxgloveBridge
 from auv_sim.graph.foxglove_parameters import FoxgloveParameters
 from auv_sim.graph.monitor import Monitor, NewestSample
-from auv_sim.graph.node_parameters import ros_parameters
+from auv_sim.graph.node_parameters import graph_nodes, odometry_listeners, ros_parameters
 from auv_sim.graph.supervisor import Supervisor, exit_description
 from auv_sim.plant_node import PlantNode
 from auv_sim.recording.recorder import Recorder
 from auv_sim.sil.scenario import Scenario
 
+# The in-process graph's node of each executable (auv_sim.graph.node_parameters.graph_nodes).
+NODE_CLASSES = {"plant_node": PlantNode, "navigation_node": NavigationNode, "guidance_node": GuidanceNode,
+                "mpc_node": MpcNode}
 STALL_TIMEOUT_S = 30.0      # wall time without a new sample before a run is given up
 # Wall time without one more of the last samples before they are given up (and counted missing):
 # four graphs at once on two cores can starve a monitor for seconds, and a sample that comes late
@@ -50,8 +54,10 @@ class Graph:
 
     def __init__(self, scenario: Scenario, processes=False, domain_id=None, bag=None, live=None):
         self.scenario = scenario
+        navigation = scenario.navigation is not None and scenario.navigation.enabled
         # The plant holds t_0 until guidance, MPC, monitor, newest-sample reader (and recorder) all listen.
-        self.parameters = {**ros_parameters(scenario), "sil.min_subscribers": 5 if bag else 4}
+        self.parameters = {**ros_parameters(scenario),
+                           "sil.min_subscribers": odometry_listeners(navigation, recorded=bag is not None)}
         self.recorder = self.live = None
         self.supervisor = None
         self.context = rclpy.Context()
@@ -87,17 +93,17 @@ class Graph:
             if processes:
                 self.supervisor = Supervisor(self.parameters, domain_id, self._workdir.name)
             else:
-                self.add(PlantNode)
-                self.add(GuidanceNode, use_sim_time=True)
-                self.add(MpcNode, use_sim_time=True)
+                for executable, remaps in graph_nodes(navigation).items():
+                    self.add(NODE_CLASSES[executable], use_sim_time=executable != "plant_node", remaps=remaps)
         except BaseException:
             self.close()
             raise
 
-    def add(self, node_class, use_sim_time=False):
-        """Create a node of `node_class` with the scenario's parameters and spin it."""
+    def add(self, node_class, use_sim_time=False, remaps=()):
+        """Create a node of `node_class` with the scenario's parameters and `remaps` ([(from, to)]) and spin it."""
         parameters = {**self.parameters, "use_sim_time": use_sim_time}
-        return self.attach(node_class(context=self.context,
+        arguments = ["--ros-args", *(arg for old, new in remaps for arg in ("-r", f"{old}:={new}"))] if remaps else None
+        return self.attach(node_class(context=self.context, cli_args=arguments,
                                       parameter_overrides=[Parameter(n, value=v) for n, v in parameters.items()]))
 
     def attach(self, node):

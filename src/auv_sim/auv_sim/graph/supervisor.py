@@ -11,9 +11,8 @@ from pathlib import Path
 
 from auv_msgs_py.ros.dds import dds_environment
 from auv_sim.graph.failure import GraphFailure
-from auv_sim.graph.node_parameters import write_parameter_file
+from auv_sim.graph.node_parameters import graph_nodes, write_parameter_file
 
-NODE_EXECUTABLES = ("plant_node", "guidance_node", "mpc_node")
 GUIDANCE_PROGRESS_FILE = "guidance-progress.yaml"     # in the nodes' working directory
 TUNING_FILE_SUFFIX = "-tuning.json"                     # likewise: mpc_node-tuning.json, guidance_node-tuning.json
 
@@ -52,6 +51,7 @@ class Supervisor:
     STOP_WAIT_S = 5.0           # after SIGINT, then again after SIGTERM, before SIGKILL
 
     def __init__(self, parameters, domain_id, workdir):
+        nodes = graph_nodes(parameters.get("navigation.enabled", False))
         self._workdir = Path(workdir)
         params_file = self._workdir / "parameters.yaml"
         write_parameter_file(parameters, params_file)
@@ -59,21 +59,22 @@ class Supervisor:
         if domain_id is not None:
             self._env["ROS_DOMAIN_ID"] = str(domain_id)
         self._commands = {}
-        for executable in NODE_EXECUTABLES:
+        for executable, remaps in nodes.items():
             sim_time = "false" if executable == "plant_node" else "true"
             self._commands[executable] = [_command(executable), "--ros-args", "--params-file", str(params_file),
-                                          "-p", f"use_sim_time:={sim_time}"]
+                                          "-p", f"use_sim_time:={sim_time}",
+                                          *(arg for old, new in remaps for arg in ("-r", f"{old}:={new}"))]
         # Guidance keeps its mission's progress here, so that a respawned one carries on (auv_guidance.core.progress).
         self._commands["guidance_node"] += ["-p", f"guidance.progress_file:={self._workdir / GUIDANCE_PROGRESS_FILE}"]
         # The tuned nodes keep the values they were tuned to, so that a respawned one flies on with them.
         for executable in ("guidance_node", "mpc_node"):
             tuning_file = self._workdir / (executable + TUNING_FILE_SUFFIX)
             self._commands[executable] += ["-p", f"sil.tuning_file:={tuning_file}"]
-        self.processes, self.respawns = {}, dict.fromkeys(NODE_EXECUTABLES, 0)
+        self.processes, self.respawns = {}, dict.fromkeys(nodes, 0)
         self._exited = []           # processes reported dead (reaped, kept for their group)
         self._logs = []
         try:
-            for executable in NODE_EXECUTABLES:
+            for executable in nodes:
                 self._start(executable)
         except BaseException:
             self.stop()             # a failure while spawning stops what was started

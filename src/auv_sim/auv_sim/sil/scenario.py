@@ -85,13 +85,11 @@ class Scenario:
             return (f"the vehicle's {', '.join(described)} (a vehicle file's description beyond the Naminow-D's) "
                     "is simulated in the plain loop (auv-sil simulate, campaigns) only; the nodes do not declare it "
                     "yet, so the graph would fly another vehicle")
-        if self.navigation is not None and self.navigation.enabled:
-            return ("navigation.enabled: true (the controllers on a navigation filter's estimate) is simulated in "
-                    "the plain loop (auv-sil simulate, campaigns) only; the graph has no navigation node yet")
-        if self.controller.latency.enabled:
-            return ("controller.latency.enabled: true (control from the state predicted to the present) is simulated "
-                    "in the plain loop (auv-sil simulate, campaigns) only; the graph's odometry carries no "
-                    "measurement stamp yet")
+        if self.controller.latency.enabled and (self.navigation is None or not self.navigation.enabled):
+            return ("controller.latency.enabled: true without navigation.enabled (control from the odometry "
+                    "predicted to the present) is simulated in the plain loop (auv-sil simulate, campaigns) only; "
+                    "the graph's plant stamps its odometry with the present, so there is no age to read (with "
+                    "navigation.enabled the graph flies it on the navigation node's stamped estimates)")
         return None
 
 

@@ -88,7 +88,11 @@ def simulate(scenario: Scenario):
             measured_eta, measured_nu = controller.present(
                 measured_eta, measured_nu, taken_at, k, **({"current_ned": world.coming_current()} if oracle else {}))
         reached_before = len(guidance.reached)
-        y_ref = reference_as_published(guidance.update(measured_eta))
+        # With navigation the graph's guidance reads the state the MPC node plans from off /auv/control/odom:
+        # one more trip through odometry's frames (exact for the position, which is all LOS takes but for a
+        # vertical leg's heading).
+        guided_eta = measured_eta if navigator is None else as_measured(measured_eta, measured_nu)[0]
+        y_ref = reference_as_published(guidance.update(guided_eta))
         log.reached.extend((index, plant.time) for index in guidance.reached[reached_before:])
         start, end = guidance.active_leg()
         log.time.append(plant.time)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auv_msgs_py.core.frames import pose_enu_to_eta, quaternion_from_euler, rotation_zyx, wrap_angle
+from auv_msgs_py.core.frames import launch_eta, rotation_zyx, wrap_angle
 from auv_msgs_py.core.params import ConfigError, Section
 from auv_msgs_py.core.vehicle import Vehicle, integrate_sample
 from auv_sim.simulator.actuators import ActuatorParameters
@@ -301,8 +301,6 @@ def read_plant(section: Section, sample_time):
     if abs(substeps - round(substeps)) > 1e-9:
         raise ConfigError(f"plant.integration_step_s: {integration_step} must divide "
                           f"sample_time_s = {sample_time} into a whole number of steps")
-    position = section.vector("initial_position_m")
-    yaw_enu = np.radians(section.number("initial_yaw_deg"))
+    start = launch_eta(section.vector("initial_position_m"), section.number("initial_yaw_deg"))
     section.finish()
-    return PlantSetup(integration_step, pose_enu_to_eta(position, quaternion_from_euler(0.0, 0.0, yaw_enu)),
-                      model_error, actuators, current)
+    return PlantSetup(integration_step, start, model_error, actuators, current)
