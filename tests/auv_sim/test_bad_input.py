@@ -123,6 +123,7 @@ CLI_CASES = {
     "the navigation filter beside a late odometry": (
         ["simulate", "--set", "navigation.enabled=true", "--set", "sensors.imu.enabled=true",
          "--set", "sensors.odometry.delay_samples=2"], "sensors.odometry, whose delay_samples: 2"),
+    "an IMU output of neither kind": (["simulate", "--set", "sensors.imu.output=average"], "sensors.imu.output"),
     "a negative navigation noise": (["simulate", "--set", "navigation.gyro_noise_density_degps_per_sqrt_hz=-1"],
                                     "navigation.gyro_noise_density_degps_per_sqrt_hz"),
     "a thruster vehicle through the graph": (["run", "--no-record", "--preset", "bluerov2"],

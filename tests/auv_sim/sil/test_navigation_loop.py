@@ -6,10 +6,13 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
+from auv_guidance.core.navigator import Navigator
+from auv_msgs_py.core.frames import as_measured, rotation_zyx
 from auv_msgs_py.core.params import nest
 from auv_sim.sil.metrics import NAVIGATION_NEES_DOF, metrics_from_log
 from auv_sim.sil.scenario import load_scenario
-from auv_sim.sil.simulation import simulate
+from auv_sim.sil.simulation import _filter_inputs, simulate
+from auv_sim.simulator.assembly import SimulatedPlant
 
 SENSORS_ON = {"sensors.imu.enabled": True, "sensors.dvl.enabled": True, "sensors.depth.enabled": True,
               "sensors.usbl.enabled": True}
@@ -77,3 +80,52 @@ def test_a_late_imu_gives_an_estimate_of_its_age_which_latency_aware_control_pre
     log = fly(20.0, **ON_THE_FILTER, **{"sensors.imu.delay_s": 0.2, "controller.latency.enabled": True})
     assert metrics_from_log(log)["navigation"]["estimate_age_max_samples"] == 2
     assert [taken_at for taken_at, *_ in log.navigation[5:10]] == [3, 4, 5, 6, 7]
+
+
+# An integrating IMU and a filter that takes its samples as the means over their periods.
+MEANS = {"sensors.imu.output": "mean", "navigation.imu_sample": "mean"}
+DATASHEET_ACCELEROMETER = {"navigation.accelerometer_noise_density_ug_per_sqrt_hz": 120.0}
+
+
+def dead_reckoned_surge_error(imu):
+    """|v_est - v| [m/s] after 2 s of a surge thrust that flips sign every sample, the filter on a noise-free,
+    bias-free IMU alone from an exact start: what its propagation makes of the motion between IMU samples."""
+    scenario = load_scenario("tuned", nest({
+        "sensors.imu.enabled": True, "sensors.imu.output": imu, "navigation.imu_sample": imu,
+        "sensors.imu.gyro_noise_density_degps_per_sqrt_hz": 0.0, "sensors.imu.gyro_bias_std_degph": 0.0,
+        "sensors.imu.accelerometer_noise_density_ug_per_sqrt_hz": 0.0, "sensors.imu.accelerometer_bias_std_ug": 0.0,
+        "navigation.initial_position_std_m": 1e-6, "navigation.initial_velocity_std_mps": 1e-6,
+        "navigation.initial_attitude_std_deg": [1e-6] * 3, "plant.model_error.damping_scale": 1.0,
+        "waves.enabled": False}))
+    world = SimulatedPlant(scenario.plant)
+    navigator = Navigator(scenario.navigation, scenario.sample_time, *as_measured(world.plant.eta, world.plant.nu))
+    for k in range(20):
+        sample = world.step(np.array([400.0 if k % 2 == 0 else -400.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        navigator.take(_filter_inputs(sample.measurements))
+    estimate, taken_at = navigator.estimate()
+    assert taken_at == 20
+    eta, nu = as_measured(world.plant.eta, world.plant.nu)
+    return float(np.linalg.norm(estimate.state.velocity - rotation_zyx(*eta[3:6]) @ nu[:3]))
+
+
+def test_an_integrating_imu_carries_the_thrusts_steps_that_point_samples_hold_over_the_wrong_interval():
+    """The thrust steps at each sample boundary. A point sample at the boundary holds the acceleration
+    before the step over the interval after it; the means over each period hold the step where it was.
+    Against the plant's own integration (the truth): dead-reckoned on the means the velocity is within
+    1 mm/s after 2 s (what is left is the trapezoids' second-order error over the pitching that the
+    coupled hull does under surge thrust); on point samples it is off by a step's worth each sample,
+    over 20 times as much (25 mm/s here)."""
+    means, points = dead_reckoned_surge_error("mean"), dead_reckoned_surge_error("point")
+    assert means < 1e-3 and points > 20 * means, (means, points)
+
+
+@pytest.mark.validation
+def test_on_an_integrating_imu_the_filter_is_consistent_with_the_datasheets_noise():
+    """What the filter must assume of its IMU (docs/robustness.md, "The navigation box"): on point samples
+    the datasheet's 120 ug/sqrt(Hz) leaves its NEES far above chi-square's 9 (the motion between the
+    samples is not in them); on the means over each period it is consistent with the datasheet's value."""
+    low, high = chi2.ppf([0.025, 0.975], NAVIGATION_NEES_DOF)
+    means = metrics_from_log(fly(60.0, **ON_THE_FILTER, **MEANS, **DATASHEET_ACCELEROMETER))["navigation"]
+    assert low < means["nees_mean"] < high and means["position_within_2_sigma"] >= 0.9, means
+    points = metrics_from_log(fly(60.0, **ON_THE_FILTER, **DATASHEET_ACCELEROMETER))["navigation"]
+    assert points["nees_mean"] > 2 * high, points

@@ -303,6 +303,14 @@ class NavigationParameters:
         g [m/s^2], down: the gravity the IMU's specific force is taken against and the depth
         converted with (the world's: a filter that assumes another sees the difference as an
         accelerometer bias).
+    imu_sample : str
+        What an IMU sample stands for. "point": its values at its stamp, held from it until the next
+        sample (a zero-order hold forward). "mean": the means over the period ending at its stamp
+        (an integrating IMU's velocity and angle increments over it, divided by it), applied over
+        that period: then the motion between two samples, a thrust that stepped at a sample
+        boundary included, is in the propagation, where a point sample holds the motion before the
+        step over the interval after it (Savage 1998, "Strapdown inertial navigation integration
+        algorithm design", J. Guid. Control Dyn. 21(1): the increments as the integration's inputs).
 
     Examples
     --------
@@ -331,8 +339,11 @@ class NavigationParameters:
     initial_accelerometer_bias_std: float = 0.05     # m/s^2
     initial_gyro_bias_std: float = 0.005             # rad/s
     gravity: float = GRAVITY                         # m/s^2, down
+    imu_sample: str = "point"                        # point: held forward; mean: over the period before it
 
     def __post_init__(self):
+        if self.imu_sample not in ("point", "mean"):
+            raise ConfigError(f"navigation.imu_sample: expected 'point' or 'mean', got {self.imu_sample!r}")
         for name in ("accelerometer_noise_std", "gyro_noise_std", "accelerometer_bias_random_walk",
                      "gyro_bias_random_walk", "initial_accelerometer_bias_std", "initial_gyro_bias_std",
                      "atmospheric_pressure"):
@@ -850,6 +861,7 @@ class NavigationFilter:
         self._imu_period = int(round(p.imu_period_s * 1e9)) * NANOSECONDS    # as _apply computes dt
         self._imu_period_noise = np.diag(self._noise_rate * self._imu_period)
         self._buffer_ns = int(round(p.buffer_duration_s * 1e9))
+        self._imu_means = p.imu_sample == "mean"
 
     # -- the buffer ---------------------------------------------------------------------------
 
@@ -1043,7 +1055,9 @@ class NavigationFilter:
         """The state (stamp, nominal, P, IMU sample held) after one event, and its innovation."""
         stamp, nominal, covariance, held = state
         if event.stamp_ns > stamp:
-            nominal, covariance = self._propagate(nominal, covariance, held, (event.stamp_ns - stamp) * NANOSECONDS)
+            # An IMU sample of the mean over its period is that period's own (imu_sample: mean); else the held one.
+            over = event if self._imu_means and isinstance(event, ImuSample) else held
+            nominal, covariance = self._propagate(nominal, covariance, over, (event.stamp_ns - stamp) * NANOSECONDS)
         if isinstance(event, ImuSample):
             return (event.stamp_ns, nominal, covariance, event), None
         nominal, covariance, innovation = self._correct(nominal, covariance, held, event)

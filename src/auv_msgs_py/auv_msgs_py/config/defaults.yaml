@@ -115,6 +115,7 @@
         accelerometer_noise_density_ug_per_sqrt_hz: 120.0
         accelerometer_bias_std_ug: 30.0
         bias_time_constant_s: 300.0
+        output: point
         seed: 1
       dvl:
         enabled: false
@@ -154,6 +155,7 @@
     navigation:
       enabled: false
       imu_rate_hz: 80.0
+      imu_sample: point
       gyro_noise_density_degps_per_sqrt_hz: 0.007
       accelerometer_noise_density_ug_per_sqrt_hz: 2000.0
       gyro_bias_random_walk_degph_per_sqrt_h: 49.0

@@ -195,6 +195,11 @@ PARAMETERS = {
                                                      "(Gauss-Markov)", "ug", 0.0, 1e6),
     "sensors.imu.bias_time_constant_s": _number("IMU: time constant of the gyro and accelerometer biases", "s",
                                                 0.1, 1e6),
+    "sensors.imu.output": Declared(
+        "text", "IMU: what each sample's rate and specific force are: point, their values at its stamp; mean, "
+        "their means over the sample's period ending at its stamp (the velocity and angle increments over the "
+        "period divided by it, as an IMU's decimation filter delivers them; navigation.imu_sample: mean takes them "
+        "so)", choices=("point", "mean")),
     **_sensor("dvl", "5 Hz is 16 steps of 0.0125 s", "DVL"),
     "sensors.dvl.noise_std_mps": _vector("DVL: white noise on the velocity, per dvl_link axis", "m/s", 3, 0.0, 10.0),
     "sensors.dvl.bias_std_mps": _vector("DVL: stationary std of the velocity's bias (Gauss-Markov), per dvl_link "
@@ -275,6 +280,10 @@ PARAMETERS = {
         "auv_guidance/core/navigator.py) instead of sensors.odometry; needs sensors.imu on (plain loop only)"),
     "navigation.imu_rate_hz": _number("navigation: the IMU's sample rate the filter expects (one sample's noise "
                                       "spreads over its period)", "Hz", 1e-3, 1e5),
+    "navigation.imu_sample": Declared(
+        "text", "navigation: what the filter takes an IMU sample for: point, the value at its stamp, held until "
+        "the next sample; mean, the mean over the period ending at its stamp, applied over that period (an "
+        "IMU of sensors.imu.output: mean)", choices=("point", "mean")),
     "navigation.gyro_noise_density_degps_per_sqrt_hz": _number("navigation: the gyro's angle random walk the filter "
                                                                "assumes", "deg/s/sqrt(Hz)", 0.0, 100.0),
     "navigation.accelerometer_noise_density_ug_per_sqrt_hz": _number(

@@ -89,6 +89,11 @@ class ImuParameters:
     bias_time_constant : float
         T_b of the gyro and accelerometer biases [s]: 300 s, an assumption (datasheets give the
         instability, not its correlation time; sensors.odometry uses the same).
+    output : str
+        "point": each sample's rate and specific force are their values at its stamp; "mean": their
+        means over the period ending at its stamp, the angle and velocity increments over the period
+        divided by it (what an IMU's decimation filter outputs: the motion between two samples is in
+        them, which a point sample misses when the thrust steps at a sample boundary).
     seed : int
         The IMU's seed.
 
@@ -109,6 +114,7 @@ class ImuParameters:
     accelerometer_noise_density: float = 120e-6 * STANDARD_GRAVITY_MPS2
     accelerometer_bias: float = 30e-6 * STANDARD_GRAVITY_MPS2
     bias_time_constant: float = 300.0
+    output: str = "point"
     seed: int = 1
 
     @classmethod
@@ -132,7 +138,8 @@ class ImuParameters:
             accelerometer_noise_density=section.number("accelerometer_noise_density_ug_per_sqrt_hz")
             * 1e-6 * STANDARD_GRAVITY_MPS2,
             accelerometer_bias=section.number("accelerometer_bias_std_ug") * 1e-6 * STANDARD_GRAVITY_MPS2,
-            bias_time_constant=section.number("bias_time_constant_s"))
+            bias_time_constant=section.number("bias_time_constant_s"),
+            output=section.text("output"))
         section.finish()
         return params
 
@@ -701,6 +708,19 @@ class Imu(_Sensor):
         rate_variance = params.gyro_noise_std() ** 2 + params.gyro_bias ** 2
         force_variance = params.accelerometer_noise_std() ** 2 + params.accelerometer_bias ** 2
         self._variances = (np.square(self._attitude_std), np.full(3, rate_variance), np.full(3, force_variance))
+        self._sums = np.zeros(9)        # output: mean: the step means since the last sample (rate, a, down)
+        self._steps = 0
+
+    def add_step(self, mean_acceleration, mean_down, mean_rate):
+        """Take one integration step's means into the sample to come (`output: mean`; SubstepStates)."""
+        self._sums += np.concatenate([mean_rate, mean_acceleration, mean_down])
+        self._steps += 1
+
+    def _period_means(self):
+        """(rate, specific force) averaged over the steps since the last sample, f = mean(a) - g mean(R^T e_z)."""
+        means = self._sums / self._steps
+        self._sums, self._steps = np.zeros(9), 0
+        return means[:3], means[3:6] - self._gravity * means[6:9]
 
     def specific_force(self, eta, acceleration):
         """f = a - g^b, FRD [m/s^2]: a the body origin's acceleration (SubstepStates), g^b = R^T [0, 0, g]."""
@@ -722,15 +742,20 @@ class Imu(_Sensor):
         Returns
         -------
         ImuMeasurement or None
+            With `output: mean` the rate and the specific force are the means over the steps taken
+            since the last sample (`add_step`), the attitude the one at the stamp.
         """
+        if self.params.output == "mean":
+            rate, force = self._period_means()
+        else:
+            rate, force = nu[3:], self.specific_force(eta, acceleration)
         lost, white, bias = self._draw(9)
         if lost:
             return None
         noise = white[3:] * self._white_std
         return ImuMeasurement(
             stamp_ns, stamp_ns + self._delay_ns, wrap_angle(eta[3:6] + white[:3] * self._attitude_std),
-            nu[3:] + bias[:3] + noise[:3], self.specific_force(eta, acceleration) + bias[3:] + noise[3:],
-            *self._variances)
+            rate + bias[:3] + noise[:3], force + bias[3:] + noise[3:], *self._variances)
 
 
 class Dvl(_Sensor):
@@ -865,9 +890,12 @@ class NavigationSensors:
         self._pending = []          # (arrival_ns, order taken, measurement): taken, not yet handed over
         self._taken = 0
 
-    def _measure(self, step, stamp, eta, nu, acceleration):
-        """Every measurement due at the integration step `step` (counted from t_0)."""
+    def _measure(self, step, stamp, states, j):
+        """Every measurement due at the integration step `step` (counted from t_0), the end of row j of `states`."""
         due = []
+        eta, nu, acceleration = states.eta[j], states.nu[j], states.acceleration[j]
+        if self.imu and self.imu.params.output == "mean":
+            self.imu.add_step(states.mean_acceleration[j], states.mean_down[j], states.mean_rate[j])
         if self.imu and step % self.imu.period_steps == 0:
             due.append(self.imu.measure(stamp, eta, nu, acceleration))
         if self.dvl and step % self.dvl.period_steps == 0:
@@ -898,8 +926,7 @@ class NavigationSensors:
         n = self.substeps
         for j in range(n):
             stamp = start + ((end - start) * (j + 1) + n // 2) // n
-            for measurement in self._measure(k * n + j + 1, stamp, states.eta[j], states.nu[j],
-                                             states.acceleration[j]):
+            for measurement in self._measure(k * n + j + 1, stamp, states, j):
                 self._pending.append((measurement.arrival_ns, self._taken, measurement))
                 self._taken += 1
         self._pending.sort(key=lambda entry: entry[:2])

@@ -136,6 +136,7 @@ class Plant:
             state[6:9] -= rotation_zyx(*self.eta[3:6]).T @ current        # nu_r = nu - nu_c
         trace = [] if self.record_substeps else None
         self.substep_states = None
+        start = state
         state = integrate_sample(self.vehicle, state, force, h, self.substeps, trace)
         if not np.all(np.isfinite(state)):       # before the current's terms: rotation_zyx(inf) raises
             if not self.vehicle.smallest_mass_eigenvalue > 0.0:
@@ -154,7 +155,7 @@ class Plant:
         state[3] = wrap_angle(state[3])
         state[5] = wrap_angle(state[5])
         if trace is not None:
-            self.substep_states = SubstepStates.from_trace(trace, self.sample_time, current)
+            self.substep_states = SubstepStates.from_trace(trace, self.sample_time, current, start)
         self.eta, self.nu = state[:6], state[6:]
         self._step_count += 1
         # Time from the step count, not by accumulation: the same stamps in every run.
@@ -205,14 +206,27 @@ class SubstepStates:
         (constant over the sample, irrotational) it is v_r_dot + omega x v_r of the velocity relative
         to the water, v = v_r + R^T v_c (Fossen 2021, Ch. 10): R v = R v_r + v_c, whose derivative
         loses v_c.
+    mean_acceleration : ndarray, shape (substeps, 3)
+        a^b's mean over each step, what an integrating IMU's velocity increment over it measures:
+        the integrated velocity's change over the step divided by h (exact to the integration) plus
+        the trapezoid of omega x v over it [m/s^2]. Unlike `acceleration`, it holds the force's step
+        at a sample boundary where it happened.
+    mean_down : ndarray, shape (substeps, 3)
+        The down axis (NED's z) in the body, R^T e_z, averaged over each step by the trapezoid: the
+        mean gravity in the body is g times it.
+    mean_rate : ndarray, shape (substeps, 3)
+        The body rate's mean over each step, by the trapezoid [rad/s].
     """
 
     eta: np.ndarray
     nu: np.ndarray
     acceleration: np.ndarray
+    mean_acceleration: np.ndarray = None
+    mean_down: np.ndarray = None
+    mean_rate: np.ndarray = None
 
     @classmethod
-    def from_trace(cls, trace, sample_time, current):
+    def from_trace(cls, trace, sample_time, current, start):
         """The rows of a sample's (state, derivative) pairs, one per RK4 step (vehicle.integrate_sample).
 
         Inside the integration the velocity is relative to the water and the position lacks the
@@ -227,6 +241,8 @@ class SubstepStates:
             Ts [s].
         current : ndarray, shape (3,) or None
             The current's velocity over the sample, NED [m/s].
+        start : ndarray, shape (12,)
+            The state the integration started from, [eta; nu_r] (the step before the first).
 
         Returns
         -------
@@ -236,6 +252,15 @@ class SubstepStates:
         derivatives = np.array([d for _, d in trace], dtype=float)
         linear, angular = states[:, 6:9], states[:, 9:12]
         acceleration = derivatives[:, 6:9] + np.cross(angular, linear)
+        # Each step's means, from the states at its two ends (the first step's start is `start`).
+        ends = np.vstack([np.asarray(start, dtype=float), states])
+        turning = np.cross(ends[:, 9:12], ends[:, 6:9])
+        mean_acceleration = (np.diff(ends[:, 6:9], axis=0) * (len(trace) / sample_time)
+                             + 0.5 * (turning[:-1] + turning[1:]))
+        phi, theta = ends[:, 3], ends[:, 4]
+        down = np.column_stack([-np.sin(theta), np.cos(theta) * np.sin(phi), np.cos(theta) * np.cos(phi)])
+        mean_down = 0.5 * (down[:-1] + down[1:])
+        mean_rate = 0.5 * (ends[:-1, 9:12] + ends[1:, 9:12])
         if current is not None:
             count = len(trace)
             for j, row in enumerate(states):
@@ -243,7 +268,7 @@ class SubstepStates:
                 row[6:9] += rotation_zyx(*row[3:6]).T @ current
         states[:, 3] = wrap_angle(states[:, 3])
         states[:, 5] = wrap_angle(states[:, 5])
-        return cls(states[:, :6], states[:, 6:], acceleration)
+        return cls(states[:, :6], states[:, 6:], acceleration, mean_acceleration, mean_down, mean_rate)
 
 
 @dataclass(frozen=True)

@@ -434,6 +434,15 @@ def test_the_committed_robustness_campaigns_keep_their_run_ids_with_the_navigati
         assert len(rows) == len(planned) and all(planned[(r["variant"], r["sample"])] == r["run_id"] for r in rows)
 
 
+def test_point_imu_samples_keep_the_run_ids_campaigns_were_made_with_and_the_means_change_them():
+    # sensors.imu.output and navigation.imu_sample were declared after the navigation box's rows were made.
+    imu = {"sensors.imu.enabled": True, "navigation.enabled": True}
+    assert run_id("tuned", imu) == run_id("tuned", {**imu, "sensors.imu.output": "point",
+                                                    "navigation.imu_sample": "point"})
+    assert run_id("tuned", imu) != run_id("tuned", {**imu, "sensors.imu.output": "mean"})
+    assert run_id("tuned", imu) != run_id("tuned", {**imu, "navigation.imu_sample": "mean"})
+
+
 def test_a_sensor_that_is_off_leaves_the_run_id_and_one_that_is_on_changes_it():
     assert run_id("tuned", {}) == run_id("tuned", {"sensors.dvl.noise_std_mps": [0.5] * 3, "sensors.imu.seed": 7})
     assert run_id("tuned", {}) != run_id("tuned", {"sensors.dvl.enabled": True})

@@ -119,6 +119,11 @@ def run_id(preset, overrides):
     for name in NAVIGATION_SENSORS:
         if not sensors.get(name, {}).get("enabled", False):
             sensors.pop(name, None)
+    # An IMU of point samples, and a filter that takes them so, are the ones made before the mean was declared.
+    if sensors.get("imu", {}).get("output") == "point":
+        sensors["imu"].pop("output")
+    if parameters.get("navigation", {}).get("imu_sample") == "point":
+        parameters["navigation"].pop("imu_sample")
     # No schedule is the run as it was before schedules were declared: the same id, so that older
     # campaigns resume (a schedule, when there is one, is hashed with the rest).
     if not parameters.get("simulation", {}).get("parameter_schedule", True):
