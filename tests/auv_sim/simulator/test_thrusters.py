@@ -68,5 +68,48 @@ def test_each_thruster_follows_its_command_with_its_own_time_constant():
 def test_per_axis_actuator_faults_are_refused_on_a_vehicle_with_thrusters():
     data = bluerov2()
     data["plant"]["actuators"]["failed_axis"] = 2
-    with pytest.raises(ConfigError, match="plant.actuators: .* leave plant.actuators at its neutral values"):
+    with pytest.raises(ConfigError, match="plant.actuators: .* leave bound_scale, time_constant_s and failed_axis"):
+        read_plant_config(Section(data))
+
+
+def faulty(**faults):
+    data = bluerov2()
+    data["plant"]["actuators"].update(faults)
+    return world(data)
+
+
+def test_each_thruster_loses_its_own_share_and_the_failed_one_delivers_nothing_from_its_time():
+    """Faults per thruster, not per axis: each thruster's thrust times its own 1 - l_i (l_i in [0, 0.3], drawn
+    by the seed), the failed one zero from failure_time_s; the force is B of what was delivered."""
+    command = np.array([30.0, -30.0, 20.0, -20.0, 10.0, 10.0, -10.0, 40.0])
+    plant = faulty(thruster_loss_max=0.3, thruster_loss_seed=7, failed_thruster=5, failure_time_s=0.2)
+    efficiency = plant.thrusters.efficiency
+    assert np.all(efficiency >= 0.7) and np.all(efficiency <= 1.0) and len(set(efficiency.tolist())) == 8
+    for k in range(4):                                  # samples at 0, 0.1, 0.2, 0.3 s
+        sample = plant.step(np.zeros(6), command)
+        expected = efficiency * command
+        if k >= 2:
+            expected[5] = 0.0
+        np.testing.assert_array_equal(sample.thrust, expected)
+        np.testing.assert_array_equal(sample.applied, plant.thrusters.allocation @ expected)
+    again = faulty(thruster_loss_max=0.3, thruster_loss_seed=7).thrusters.efficiency
+    other = faulty(thruster_loss_max=0.3, thruster_loss_seed=8).thrusters.efficiency
+    assert np.array_equal(again, efficiency) and not np.array_equal(other, efficiency)
+
+
+def test_no_thruster_fault_delivers_the_thrusts_as_before():
+    command = np.array([30.0, -30.0, 20.0, -20.0, 10.0, 10.0, -10.0, 40.0])
+    plain, neutral = world(bluerov2()), faulty(thruster_loss_max=0.0, failed_thruster=-1, thruster_loss_seed=3)
+    for _ in range(3):
+        expected, flown = plain.step(np.zeros(6), command), neutral.step(np.zeros(6), command)
+        np.testing.assert_array_equal(expected.thrust, flown.thrust)
+
+
+def test_thruster_faults_are_refused_naming_the_field_where_they_cannot_apply():
+    with pytest.raises(ConfigError, match="plant.actuators.failed_thruster: 8, and the vehicle has 8 thrusters"):
+        faulty(failed_thruster=8)
+    data = deep_merge(load_parameter_file(vehicle_file()),                            # the Naminow-D's box
+                      load_parameter_file(package_config("auv_msgs_py") / "defaults.yaml"))
+    data["plant"]["actuators"]["thruster_loss_max"] = 0.2
+    with pytest.raises(ConfigError, match="plant.actuators.thruster_loss_max, failed_thruster: .* no thrusters"):
         read_plant_config(Section(data))

@@ -30,6 +30,9 @@
         time_constant_s: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
         failed_axis: -1
         failure_time_s: 0.0
+        thruster_loss_max: 0.0
+        thruster_loss_seed: 1
+        failed_thruster: -1
     waves:
       enabled: true
       seed: 1

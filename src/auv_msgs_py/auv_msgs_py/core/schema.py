@@ -164,7 +164,16 @@ PARAMETERS = {
     "plant.actuators.time_constant_s": _vector("first-order actuator lag per axis (0: none)", "s", 6, 0.0, 100.0),
     "plant.actuators.failed_axis": Declared("integer", "axis stuck at zero from failure_time_s: 0..5 = X Y Z K M N, "
                                             "-1 none", "-", -1, 5),
-    "plant.actuators.failure_time_s": _number("sim time the failed axis stops delivering", "s", 0.0, 1e7),
+    "plant.actuators.failure_time_s": _number("sim time the failed axis (or failed_thruster) stops delivering", "s",
+                                              0.0, 1e7),
+    "plant.actuators.thruster_loss_max": _number(
+        "thrusters (vehicle.actuators.kind: thrusters): each delivers 1 - l_i of its thrust, l_i drawn uniformly in "
+        "[0, this] per thruster by thruster_loss_seed (fouling, wear, a damaged propeller; 0: none)", "-", 0.0, 1.0),
+    "plant.actuators.thruster_loss_seed": Declared("integer", "thrusters: random seed of the per-thruster losses", "-",
+                                                   0, 2**63 - 1),
+    "plant.actuators.failed_thruster": Declared("integer", "thrusters: the thruster (0-based, in the vehicle file's "
+                                                "order) that delivers zero from failure_time_s; -1 none", "-", -1,
+                                                1000),
     "sensors.odometry.position_noise_std_m": _vector("odometry white noise on position, map ENU", "m", 3, 0.0, 100.0),
     "sensors.odometry.attitude_noise_std_deg": _vector("odometry white noise on roll, pitch, yaw", "deg", 3,
                                                        0.0, 90.0),

@@ -31,6 +31,9 @@
         time_constant_s: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
         failed_axis: -1                # -1: none; 0..5: X Y Z K M N
         failure_time_s: 0.0
+        thruster_loss_max: 0.0           # thrusters: each delivers 1 - l_i, l_i in [0, this] (0: none)
+        thruster_loss_seed: 1
+        failed_thruster: -1             # thrusters: the one that fails at failure_time_s; -1 none
     waves:
       enabled: true
       seed: 1

@@ -14,7 +14,10 @@ so every trajectory stays what it was.
 A vehicle with thrusters (`vehicle.actuators.kind: thrusters`, auv_msgs_py.core.actuators) has
 `Thrusters` instead: the command is a thrust per thruster, each saturated to its own limits and
 lagged by its own time constant in the same exact discretisation, and the force is tau = B u of
-the thrusts delivered.
+the thrusts delivered. Its faults are per thruster, not per axis: each thruster delivers 1 - l_i of
+its thrust (`thruster_loss_max`: l_i drawn uniformly in [0, thruster_loss_max] by
+`thruster_loss_seed`), and from `failure_time_s` on the thruster `failed_thruster` delivers zero;
+the controller knows of neither.
 """
 
 import math
@@ -25,6 +28,8 @@ import numpy as np
 from auv_msgs_py.core.params import Section
 
 AXES = ("X", "Y", "Z", "K", "M", "N")
+# The per-thruster losses' own random stream (the navigation sensors have 1-4, the launch error 5).
+THRUSTER_LOSS_STREAM = 6
 
 
 @dataclass(frozen=True)
@@ -40,7 +45,13 @@ class ActuatorParameters:
     failed_axis : int
         -1: none; 0..5: X Y Z K M N.
     failure_time : float
-        Sim time from which the failed axis delivers zero [s].
+        Sim time from which the failed axis (or thruster) delivers zero [s].
+    thruster_loss_max : float
+        With thrusters: the largest share of its thrust a thruster loses [-] (0: none).
+    thruster_loss_seed : int
+        The seed of the per-thruster losses.
+    failed_thruster : int
+        With thrusters: -1 none; else the thruster (0-based) that fails at `failure_time`.
 
     Examples
     --------
@@ -52,6 +63,9 @@ class ActuatorParameters:
     time_constant: tuple = (0.0,) * 6   # first-order lag T_i [s]; 0: none
     failed_axis: int = -1               # -1: none; 0..5: X Y Z K M N
     failure_time: float = 0.0           # sim time from which the failed axis delivers zero [s]
+    thruster_loss_max: float = 0.0      # with thrusters: the largest share of thrust lost [-]
+    thruster_loss_seed: int = 1
+    failed_thruster: int = -1           # with thrusters: -1 none; else the one that fails at failure_time
 
     @classmethod
     def from_section(cls, section: Section):
@@ -68,13 +82,28 @@ class ActuatorParameters:
         """
         params = cls(bound_scale=tuple(section.vector("bound_scale")),
                      time_constant=tuple(section.vector("time_constant_s")),
-                     failed_axis=section.integer("failed_axis"), failure_time=section.number("failure_time_s"))
+                     failed_axis=section.integer("failed_axis"), failure_time=section.number("failure_time_s"),
+                     thruster_loss_max=section.number("thruster_loss_max"),
+                     thruster_loss_seed=section.integer("thruster_loss_seed"),
+                     failed_thruster=section.integer("failed_thruster"))
         section.finish()
         return params
 
     @property
     def neutral(self):
-        return self == ActuatorParameters()
+        """No fault of any kind: every command passes as it is."""
+        return self.axes_neutral and self.thrusters_neutral
+
+    @property
+    def axes_neutral(self):
+        """No per-axis fault (bound, lag, failed axis): what a generalised-force box can have."""
+        return (self.bound_scale, self.time_constant, self.failed_axis) == (
+            ActuatorParameters.bound_scale, ActuatorParameters.time_constant, ActuatorParameters.failed_axis)
+
+    @property
+    def thrusters_neutral(self):
+        """No per-thruster fault (loss, failed thruster): what a thruster vehicle can have."""
+        return self.thruster_loss_max == 0.0 and self.failed_thruster < 0
 
 
 class Actuators:
@@ -112,6 +141,7 @@ class Actuators:
 
     def __init__(self, params: ActuatorParameters, input_bound, sample_time):
         self.params = params
+        self._neutral = params.axes_neutral
         self.bound = np.asarray(params.bound_scale) * np.asarray(input_bound, dtype=float)
         self._keep = np.array([math.exp(-sample_time / t) if t > 0.0 else 0.0 for t in params.time_constant])
         self._delivered = np.zeros(6)
@@ -132,7 +162,7 @@ class Actuators:
             The delivered force, FRD [N, N m]: the command clipped to `bound`, through the lag, the
             failed axis zero. At neutral parameters, `command` itself, unclipped (the plant clips it).
         """
-        if self.params.neutral:
+        if self._neutral:
             return command
         target = np.clip(command, -self.bound, self.bound)
         self._delivered = self._keep * self._delivered + (1.0 - self._keep) * target
@@ -155,11 +185,15 @@ class Thrusters:
         The thrusters, their limits and time constants, and B.
     sample_time : float
         Ts [s].
+    faults : ActuatorParameters, optional
+        Its per-thruster losses and failure (module docstring); None: none.
 
     Attributes
     ----------
     allocation : ndarray, shape (6, n)
         B [N/N, N m/N].
+    efficiency : ndarray, shape (n,)
+        1 - l_i, the share of its thrust each thruster delivers [-].
 
     Examples
     --------
@@ -174,18 +208,30 @@ class Thrusters:
     [-30.94, 0.0, 0.0, 0.0, 0.0, -9.81]
     """
 
-    def __init__(self, layout, sample_time):
+    def __init__(self, layout, sample_time, faults=None):
         self.layout = layout
         self.allocation = layout.allocation_matrix()
         self._keep = np.array([math.exp(-sample_time / thruster.time_constant) if thruster.time_constant > 0.0
                                else 0.0 for thruster in layout.thrusters])
         self._delivered = np.zeros(len(layout.thrusters))
+        self._faults = None if faults is None or faults.thrusters_neutral else faults
+        count = len(layout.thrusters)
+        self.efficiency = np.ones(count)
+        if self._faults is not None:
+            rng = np.random.default_rng([THRUSTER_LOSS_STREAM, faults.thruster_loss_seed])
+            self.efficiency = 1.0 - rng.uniform(0.0, faults.thruster_loss_max, count)
 
-    def deliver(self, command):
-        """The thrusts delivered over this sample [N] (n,) for the commanded ones `command` [N] (n,)."""
+    def deliver(self, command, time=0.0):
+        """The thrusts delivered over this sample [N] (n,) for the commanded ones `command` [N] (n,) at sim
+        time `time` [s]: each clipped and lagged, then its share `efficiency`, the failed one zero."""
         target = self.layout.saturate(np.asarray(command, dtype=float))
         self._delivered = self._keep * self._delivered + (1.0 - self._keep) * target
-        return self._delivered.copy()
+        if self._faults is None:
+            return self._delivered.copy()
+        delivered = self.efficiency * self._delivered
+        if self._faults.failed_thruster >= 0 and time >= self._faults.failure_time - 1e-9:
+            delivered[self._faults.failed_thruster] = 0.0
+        return delivered
 
     def force(self, thrust):
         """tau = B u, FRD [N, N m] (6,), of the thrusts `thrust` [N] (n,)."""

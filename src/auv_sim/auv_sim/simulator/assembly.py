@@ -94,10 +94,19 @@ def read_plant_config(root: Section):
     Vehicle(vehicle)
     sample_time, input_bound = read_timing(root)
     setup = read_plant(root.section("plant"), sample_time)
-    if vehicle.actuators is not None and not setup.actuators.neutral:
+    if vehicle.actuators is not None and not setup.actuators.axes_neutral:
         raise ConfigError("plant.actuators: a weaker bound, a lag or a failure per axis X..N acts on a generalised "
                           "force; this vehicle's thrusters (vehicle.actuators.kind: thrusters) each have their own "
-                          "limits and time constant: leave plant.actuators at its neutral values")
+                          "limits and time constant: leave bound_scale, time_constant_s and failed_axis at their "
+                          "neutral values (thruster_loss_max and failed_thruster are its faults)")
+    if vehicle.actuators is None and not setup.actuators.thrusters_neutral:
+        raise ConfigError("plant.actuators.thruster_loss_max, failed_thruster: faults per thruster, and this vehicle "
+                          "has a generalised-force box (vehicle.actuators.kind: box), no thrusters: use bound_scale "
+                          "and failed_axis")
+    count = 0 if vehicle.actuators is None else len(vehicle.actuators.thrusters)
+    if setup.actuators.failed_thruster >= count > 0:
+        raise ConfigError(f"plant.actuators.failed_thruster: {setup.actuators.failed_thruster}, and the vehicle has "
+                          f"{count} thrusters (0 to {count - 1})")
     if not setup.model_error.neutral:
         Vehicle(setup.model_error.apply(vehicle))
     waves = WaveParameters.from_section(root.section("waves"))
@@ -186,7 +195,7 @@ class SimulatedPlant:
         setup = config.setup
         measuring = bool(config.navigation.enabled())
         layout = config.vehicle.actuators
-        self.thrusters = None if layout is None else Thrusters(layout, config.sample_time)
+        self.thrusters = None if layout is None else Thrusters(layout, config.sample_time, setup.actuators)
         # With thrusters the force is B u of thrusts within their limits: no box on tau besides.
         bound = config.input_bound if layout is None else np.full(6, np.inf)
         self.plant = Plant(self.vehicle, config.sample_time, setup.integration_step, bound,
@@ -239,7 +248,7 @@ class SimulatedPlant:
             else:
                 if thrust is None:
                     thrust, clipped = self.thrusters.layout.allocate(tau)
-                delivered = self.thrusters.deliver(thrust)
+                delivered = self.thrusters.deliver(thrust, self.plant.time)
                 command = self.thrusters.force(delivered)
             applied = self.plant.step(command, disturbance, current)
             diverged = state_out_of_bounds(self.plant.eta, self.plant.nu)

@@ -443,6 +443,12 @@ def test_point_imu_samples_keep_the_run_ids_campaigns_were_made_with_and_the_mea
     assert run_id("tuned", imu) != run_id("tuned", {**imu, "navigation.imu_sample": "mean"})
 
 
+def test_thrusters_without_faults_keep_the_run_ids_and_a_fault_changes_them():
+    assert run_id("bluerov2", {}) == run_id("bluerov2", {"plant.actuators.thruster_loss_seed": 9})
+    assert run_id("bluerov2", {}) != run_id("bluerov2", {"plant.actuators.thruster_loss_max": 0.1})
+    assert run_id("bluerov2", {}) != run_id("bluerov2", {"plant.actuators.failed_thruster": 2})
+
+
 def test_a_sensor_that_is_off_leaves_the_run_id_and_one_that_is_on_changes_it():
     assert run_id("tuned", {}) == run_id("tuned", {"sensors.dvl.noise_std_mps": [0.5] * 3, "sensors.imu.seed": 7})
     assert run_id("tuned", {}) != run_id("tuned", {"sensors.dvl.enabled": True})

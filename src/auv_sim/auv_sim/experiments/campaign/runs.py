@@ -119,6 +119,11 @@ def run_id(preset, overrides):
     for name in NAVIGATION_SENSORS:
         if not sensors.get(name, {}).get("enabled", False):
             sensors.pop(name, None)
+    # Thrusters without faults per thruster: the run as it was before those were declared.
+    actuators = parameters.get("plant", {}).get("actuators", {})
+    if actuators.get("thruster_loss_max") == 0.0 and actuators.get("failed_thruster") == -1:
+        for key in ("thruster_loss_max", "thruster_loss_seed", "failed_thruster"):
+            actuators.pop(key)
     # An IMU of point samples, and a filter that takes them so, are the ones made before the mean was declared.
     if sensors.get("imu", {}).get("output") == "point":
         sensors["imu"].pop("output")

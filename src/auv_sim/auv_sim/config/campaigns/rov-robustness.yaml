@@ -1,0 +1,44 @@
+# The robustness box scaled for an ROV (issue 29): the BlueROV2 Heavy (the `bluerov2` preset: von Benzon
+# et al. 2022's model, 8 T200 thrusters, the MPC in thruster space) flown through what such a vehicle
+# meets: waves, a plant that differs from the controller's model (the same kinds of error as
+# robustness.yaml), an ocean current up to 0.5 m/s (half its top speed), noisy and late odometry, and
+# thrusters that lose 0-30 % of their thrust each (per thruster, not per axis:
+# plant.actuators.thruster_loss_max and _seed), one of them failing mid-mission in a third of the
+# samples (plant.actuators.failed_thruster at failure_time_s), on the preset's mission and on random
+# ROV missions. The controller knows none of it.
+# auv-sil campaign src/auv_sim/auv_sim/config/campaigns/rov-robustness.yaml --out campaigns/rov-robustness
+# 512 samples per variant (Sobol'), 1536 runs; the variants fly in order.
+# Criteria scaled to the vehicle: a cross-track RMS within rho_c = 1.0 m (about two lengths of its
+# 0.457 m; the Naminow-D's box allows 3.0 m, about one of its lengths), roll within 12.5 deg as there.
+preset: bluerov2
+runs: 512
+seed: 2029
+sampling: sobol
+t_max_s: 300
+variants:
+  minimax: {mpc.solver: daqp}
+  nominal+observer: {mpc.solver: daqp, controller.observer.enabled: true, mpc.d_bar: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]}
+  pid+observer: {controller.type: pid, controller.observer.enabled: true}
+vary:
+  waves.seed: {integers: [1, 1000000]}
+  plant.model_error.mass_scale: {uniform: [0.9, 1.1]}
+  plant.model_error.inertia_scale: {uniform: [0.9, 1.1]}
+  plant.model_error.added_mass_scale: {uniform: [0.7, 1.3]}
+  plant.model_error.damping_scale: {uniform: [0.7, 1.3]}
+  plant.current.speed_mps: {uniform: [0.0, 0.5]}
+  plant.current.direction_deg: {uniform: [-180.0, 180.0]}
+  sensors.odometry.position_noise_std_m: {uniform: [0.0, 0.1]}
+  sensors.odometry.attitude_noise_std_deg: {uniform: [0.0, 1.0]}
+  sensors.odometry.linear_velocity_noise_std_mps: {uniform: [0.005, 0.02]}
+  sensors.odometry.angular_velocity_noise_std_degps: {uniform: [0.05, 0.5]}
+  sensors.odometry.delay_samples: {integers: [0, 2]}
+  sensors.odometry.seed: {integers: [1, 1000000]}
+  plant.actuators.thruster_loss_max: {uniform: [0.0, 0.3]}
+  plant.actuators.thruster_loss_seed: {integers: [1, 1000000]}
+  plant.actuators.failed_thruster: {choice: [-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1,
+                                            0, 1, 2, 3, 4, 5, 6, 7]}
+  plant.actuators.failure_time_s: {uniform: [20.0, 80.0]}
+  guidance.mission_seed: {choice: [0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9]}
+criteria:
+  roll_max_abs_deg: {max: 12.5}
+  cross_track_rms_m: {max: 1.0}
