@@ -44,6 +44,8 @@ def _value_text(value):
 def _kind_text(declared):
     if declared.kind != "vector":
         return declared.kind
+    if declared.length is None:
+        return "vector of any length"
     lengths = declared.length if isinstance(declared.length, tuple) else (declared.length,)
     return "vector of " + " or ".join(str(n) for n in lengths)
 
@@ -65,8 +67,10 @@ def parameters_page():
     for name in PARAMETERS:
         group = name.split(".")[0] if "." in name else "timing"
         groups.setdefault(group, []).append(name)
-    # A vehicle's optional description (docs/vehicles.md): read from its vehicle file, not declared by the nodes.
-    groups["vehicle description (optional; a vehicle file's, not the nodes')"] = list(VEHICLE_DESCRIPTION)
+    # A vehicle's optional description (docs/vehicles.md): declared by the nodes that build the vehicle without a
+    # value (auv_msgs_py.ros.parameters), set by a vehicle file.
+    groups["vehicle description (optional: declared, not set, unless a vehicle file sets it)"] = \
+        list(VEHICLE_DESCRIPTION)
     lines = [HEADER.format(source="auv_msgs_py/core/schema.py and the presets in auv_sim/config"),
              "# Parameters\n\n",
              "Every parameter the nodes declare and the plain loop reads, by its dotted ROS name. Ranges are "

@@ -397,9 +397,9 @@ PARAMETERS = {name: replace(entry, dynamic=True) if name in DYNAMIC else entry f
 
 # The parts of a vehicle description beyond the Naminow-D's: read by `VehicleParameters.from_section` where a
 # vehicle file gives them, and absent from the shipped files (absent, each is the neutral value named, so that
-# vehicle.yaml and every preset read as before). The nodes declare what the shipped files hold, so these reach
-# the plain loop's readers but not yet a node's ROS parameters. A vector of length None takes any number of
-# elements (at least one): one or three per thruster.
+# vehicle.yaml and every preset read as before). The plant and MPC nodes declare them typed and without a value
+# (auv_msgs_py.ros.parameters), so that a vehicle file sets them there as it does in the plain loop. A vector of
+# length None takes any number of elements (at least one): one or three per thruster.
 VEHICLE_DESCRIPTION = {
     "vehicle.inertia_products_kgm2": _vector(
         "products of inertia Ixy Ixz Iyz about the point vehicle.inertia_about names, I = [[Ixx, -Ixy, -Ixz], "

@@ -21,7 +21,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from auv_msgs_py.core.params import ConfigError, plain
 from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, HARDWARE_ID, PARAMETER_CHANGES_KEY, BadMessage
-from auv_msgs_py.ros.parameters import default_parameters, describe, flatten
+from auv_msgs_py.ros.parameters import default_parameters, describe, flatten, optional_parameters
 from auv_msgs_py.ros.qos import WRITER_QOS
 from auv_msgs_py.ros.topics import DIAGNOSTICS
 from auv_msgs_py.ros.wire import diagnostic_array_data
@@ -235,6 +235,8 @@ def print_parameters(title, sections):
     for name, value in flatten(default_parameters()).items():
         if name.split(".")[0] in sections:
             print(f"  {name} = {value!r}\n      {describe(name)}")
+    for name in optional_parameters(sections):     # a vehicle file's description: declared, not set
+        print(f"  {name} (not set)\n      {describe(name)}")
 
 
 class StopRequest:

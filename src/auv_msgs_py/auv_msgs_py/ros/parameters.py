@@ -6,10 +6,26 @@ values of auv_sim's `paper` preset), so a bare `ros2 run` flies the paper's scen
 descriptor derived from `auv_msgs_py.core.schema` (type, unit, range). `--params-file`
 overrides them as usual. The node then reads its parameters back as the nested mapping the
 cores' `from_section` readers validate against the same schema: one rule, one place.
+
+A vehicle description's optional keys (schema.VEHICLE_DESCRIPTION: a full added-mass matrix, linear
+damping, thrusters, ...) have no value in the shipped files: absent, each is neutral, and a thruster
+list has no neutral value at all. A node that builds the vehicle declares them statically typed and
+without a value (rclpy's `declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, descriptor)`): declared,
+described (`ros2 param list` and `describe` show them, `get` says "not set"), typed (a double array of
+any length, as the reader's length rules are the schema's, not ROS's), and set only by a vehicle file
+or `-p`. What is set goes into the nested mapping, what is not stays out of it, so the reader sees the
+very mapping the plain loop reads from the same file and applies the same defaults.
+
+rclpy drops an override that no declaration asks for (without allow_undeclared_parameters); a node here
+refuses it instead, naming it, as the plain loop's readers refuse a key nobody reads: a misspelt
+`vehicle.actuators.thruster_position_m` in a vehicle file must not leave the node flying without it.
+Only names the schema does not know are refused (one file serves every node, each taking its sections),
+besides rclpy's own (use_sim_time and the like, declared by the node; `qos_overrides.*`).
 """
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.exceptions import InvalidParameterValueException
+from rclpy.exceptions import InvalidParameterValueException, ParameterUninitializedException
+from rclpy.parameter import Parameter
 
 from auv_msgs_py.core.params import (
     ConfigError,
@@ -21,7 +37,7 @@ from auv_msgs_py.core.params import (
     plain,
     typed,
 )
-from auv_msgs_py.core.schema import declared
+from auv_msgs_py.core.schema import VEHICLE_DESCRIPTION, declared
 from auv_msgs_py.core.tuning import schedule_text
 from auv_msgs_py.core.vehicle import vehicle_file
 
@@ -37,6 +53,10 @@ _TYPES = {"number": ParameterType.PARAMETER_DOUBLE, "integer": ParameterType.PAR
           "flag": ParameterType.PARAMETER_BOOL, "text": ParameterType.PARAMETER_STRING,
           "vector": ParameterType.PARAMETER_DOUBLE_ARRAY,
           "schedule": ParameterType.PARAMETER_STRING}     # its JSON text (auv_msgs_py.core.tuning)
+# An optional key's static type, declared without a value (module docstring).
+_UNSET = {"number": Parameter.Type.DOUBLE, "text": Parameter.Type.STRING, "vector": Parameter.Type.DOUBLE_ARRAY}
+# Overrides rclpy itself reads (rclpy.qos_overriding_options), declared when a publisher asks for them.
+ROS_OWN_PREFIXES = ("qos_overrides.",)
 
 
 def default_parameters():
@@ -136,18 +156,53 @@ def descriptor(name):
     return desc
 
 
+def optional_parameters(sections):
+    """The vehicle description's optional keys (schema.VEHICLE_DESCRIPTION) under `sections` (top-level names)."""
+    return [name for name in VEHICLE_DESCRIPTION if name.split(".")[0] in sections]
+
+
 def declare_sections(node, sections, extra=()):
     """Declare every parameter under `sections` (top-level names) and the `extra` names; return them nested.
 
-    A value rclpy refuses against its descriptor's range becomes a ConfigError that names
-    the parameter, the value and the declared range, as the cores' own readers do.
+    Under `vehicle`, the description's optional keys are declared typed and without a value, and enter
+    the mapping only where an override sets them (module docstring). A value rclpy refuses against its
+    descriptor's range becomes a ConfigError that names the parameter, the value and the declared range,
+    as the cores' own readers do; an override the schema does not know is a ConfigError naming it.
     """
     defaults = flatten(default_parameters())
     defaults.update({name: "" for name in extra if name not in defaults and declared(name).kind == "schedule"})
     names = [name for name in defaults if name.split(".")[0] in sections or name in extra]
-    for name in names:
+    optional = optional_parameters(sections)
+    for name in names + optional:
+        value = ros_value(name, defaults[name]) if name in defaults else _UNSET[declared(name).kind]
         try:
-            node.declare_parameter(name, ros_value(name, defaults[name]), descriptor(name))
+            node.declare_parameter(name, value, descriptor(name))
         except InvalidParameterValueException as exc:
             raise ConfigError(f"{name}: expected a value {declared(name).range_text()}: {exc}") from None
-    return nest({name: plain(node.get_parameter(name).value) for name in names})
+    refuse_unknown_overrides(node)
+    values = {name: plain(node.get_parameter(name).value) for name in names}
+    for name in optional:
+        try:
+            values[name] = plain(node.get_parameter(name).value)
+        except ParameterUninitializedException:
+            pass                        # absent: the reader's neutral value, as in the plain loop
+    return nest(values)
+
+
+def refuse_unknown_overrides(node):
+    """ConfigError naming the overrides (--params-file, -p, parameter_overrides) the schema does not know.
+
+    rclpy has no public accessor of the overrides a node was given (rclcpp has
+    NodeParametersInterface::get_parameter_overrides); `Node._parameter_overrides` is where rclpy keeps
+    them, from its constructor on, in every distribution since Dashing."""
+    unknown = []
+    for name in node._parameter_overrides:
+        if node.has_parameter(name) or name.startswith(ROS_OWN_PREFIXES):
+            continue
+        try:
+            declared(name)
+        except KeyError:
+            unknown.append(name)
+    if unknown:
+        raise ConfigError(f"unknown parameter(s) {', '.join(sorted(unknown))} (not declared in "
+                          "auv_msgs_py.core.schema: a misspelt name, or a key no node takes)")
