@@ -125,8 +125,6 @@ CLI_CASES = {
          "--set", "sensors.odometry.delay_samples=2"], "sensors.odometry, whose delay_samples: 2"),
     "a negative navigation noise": (["simulate", "--set", "navigation.gyro_noise_density_degps_per_sqrt_hz=-1"],
                                     "navigation.gyro_noise_density_degps_per_sqrt_hz"),
-    "a thruster vehicle through the graph": (["run", "--no-record", "--preset", "bluerov2"],
-                                            "vehicle.actuators.kind"),
     "a fix that could arrive beyond the buffer": (
         ["simulate", "--set", "sensors.usbl.enabled=true", "--set", "sensors.usbl.max_range_m=20000"],
         "sensors.usbl.max_range_m: 20000 m"),
@@ -147,6 +145,15 @@ def test_bad_command_line_input_exits_2_naming_the_field(case, tmp_path, capsys,
     assert named in err and "Traceback" not in err, err
 
 
+def vehicle(tmp_path, old, new):
+    """A --params-file of the BlueROV2 Heavy's vehicle file with one text changed."""
+    text = (Path(__file__).parents[2] / "src/auv_msgs_py/auv_msgs_py/config/vehicles/bluerov2_heavy.yaml").read_text()
+    assert old in text, old
+    path = tmp_path / "vehicle.yaml"
+    path.write_text(text.replace(old, new))
+    return ["--params-file", str(path)]
+
+
 def _node(tmp_path, domain_id, executable, *ros_args):
     env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM", ROS_DOMAIN_ID=str(domain_id))
     return subprocess.run([str(BIN / executable), "--ros-args", *ros_args], capture_output=True, text=True,
@@ -165,12 +172,24 @@ NODE_CASES = {
     "latency-aware control on a node": ("mpc_node", ["-p", "controller.latency.enabled:=true"],
                                         "controller.latency.enabled"),
     "the oracle on a node": ("mpc_node", ["-p", "controller.oracle:=true"], "controller.oracle"),
+    # A vehicle file is a --params-file for every node that builds the vehicle: its lists checked as the plain
+    # loop checks them (one reverse limit short of the eight thrusters), its keys as the plain loop's readers do.
+    "a thruster list one short": ("plant_node", lambda tmp_path: vehicle(
+        tmp_path, "thruster_max_reverse_n: [-40.21, ", "thruster_max_reverse_n: ["),
+        "vehicle.actuators.thruster_max_reverse_n: expected 8 numbers (1 for each of the 8 thrusters"),
+    "a thruster list one short, to the MPC": ("mpc_node", lambda tmp_path: vehicle(
+        tmp_path, "thruster_time_constants_s: [0.0, ", "thruster_time_constants_s: ["),
+        "vehicle.actuators.thruster_time_constants_s: expected 8 numbers"),
+    "a misspelt vehicle key": ("plant_node", lambda tmp_path: vehicle(
+        tmp_path, "thruster_positions_m:", "thruster_position_m:"),
+        "unknown parameter(s) vehicle.actuators.thruster_position_m"),
 }
 
 
 @pytest.mark.parametrize("case", NODE_CASES)
 def test_bad_node_input_exits_2_naming_the_field(case, tmp_path, domain_id):
     executable, args, named = NODE_CASES[case]
+    args = args(tmp_path) if callable(args) else args
     if "GARBAGE" in args:
         (tmp_path / "GARBAGE").write_text("/**: [\n")
     done = _node(tmp_path, domain_id, executable, *args)

@@ -1,4 +1,5 @@
-"""mpc_node: the minimax MPC; turns odometry and reference into /auv/wrench_cmd.
+"""mpc_node: the minimax MPC; turns odometry and reference into /auv/wrench_cmd (and, for a vehicle with
+thrusters, /auv/thrust_cmd).
 
 Lockstep (default): it acts only on an odometry and a reference of the same stamp, once
 per stamp (a re-sent pair gets the same wrench again, so the solver's warm start, and
@@ -16,6 +17,12 @@ controller rebuilt (auv_mpc.core.controller.retuned), and reported on /diagnosti
 with `sil.tuning_file` a respawned node flies on with the values the one before it was tuned to.
 A SIGINT that lands while OSQP solves reaches the node's stop flag right after the solve
 (auv_mpc.core.qp_backends.OsqpBackend.solve), so the node stops at once.
+
+A vehicle with thrusters (`vehicle.actuators.kind: thrusters`): the node publishes each sample's thruster
+setpoints on /auv/thrust_cmd (sensor_msgs/JointState, stamped with the sample; docs/graph.md), which its plant
+applies, before the wrench they make: the MPC's thrusts in thruster space as it planned them, or the PID's
+generalised force allocated as the plain loop's plant allocates it (ThrusterLayout.allocate: B^+ tau, each
+thrust clipped to its limits), its clipping said on /diagnostics (`allocation_clipped`).
 
 Latency-aware control (`controller.latency.enabled`, auv_mpc.core.latency) free-running
 (`sil.lockstep: false`): each odometry's age is its header.stamp against the node's clock (sim
@@ -41,13 +48,19 @@ so there is no age to read.
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from sensor_msgs.msg import TimeReference
+from sensor_msgs.msg import JointState, TimeReference
 
 from auv_mpc.core.controller import build_controller, read_controller, retuned
 from auv_msgs_py.core.clock import sample_ns
 from auv_msgs_py.core.params import ConfigError, Section, SilParameters, flatten
 from auv_msgs_py.core.tuning import SCHEDULE, read_schedule
-from auv_msgs_py.ros.conversions import REFERENCE_KEY, REFERENCE_STAMP_KEY, BadMessage, reference_text
+from auv_msgs_py.ros.conversions import (
+    ALLOCATION_CLIPPED_KEY,
+    REFERENCE_KEY,
+    REFERENCE_STAMP_KEY,
+    BadMessage,
+    reference_text,
+)
 from auv_msgs_py.ros.navigation_messages import epoch_from_msg
 from auv_msgs_py.ros.node_support import ERROR, OK, WARN, Diagnostics, LiveTuning, StampGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
@@ -59,9 +72,10 @@ from auv_msgs_py.ros.topics import (
     NAVIGATION_ODOM,
     ODOM,
     REFERENCE,
+    THRUST_CMD,
     WRENCH_CMD,
 )
-from auv_msgs_py.ros.wire import odometry_data, read_odometry, read_reference, wrench_data
+from auv_msgs_py.ros.wire import odometry_data, read_odometry, read_reference, thrust_data, wrench_data
 
 SECTIONS = ("vehicle", "sample_time_s", "input_bound", "controller", "mpc", "sil")
 # The odometry's latency: what controller.observer.delay_samples: -1 stands for.
@@ -98,6 +112,9 @@ class MpcNode(Node):
         self._latency = choice.latency.enabled
         self._chain = navigation and self._sil.lockstep     # plan on the navigation's estimates, sample by sample
         self._mpc = build_controller(setup)
+        self._thrusters = setup.vehicle.actuators     # None: the generalised-force box
+        self._setpoints = (None if self._thrusters is None else
+                           self.create_publisher(JointState, THRUST_CMD, WRITER_QOS[THRUST_CMD]))
         self._wrench = self.create_publisher(WrenchStamped, WRENCH_CMD, WRITER_QOS[WRENCH_CMD])
         self._estimate = (self.create_publisher(WrenchStamped, DISTURBANCE_ESTIMATE, WRITER_QOS[DISTURBANCE_ESTIMATE])
                           if choice.observer.enabled else None)
@@ -117,7 +134,7 @@ class MpcNode(Node):
         self.create_subscription(PoseStamped, REFERENCE, self._on_reference, INPUT_QOS, raw=True)
         self._state = None              # (stamp, eta, nu)
         self._reference = None          # (stamp, y_ref)
-        self._solved = None             # (stamp, serialized wrench) of the last solve
+        self._solved = None             # (stamp, serialized wrench, serialized setpoints or None) of the last solve
         self._refused = 0
         self._stamps = StampGate(self, self._diagnostics, NAVIGATION_EPOCH if self._chain else ODOM)
         self.get_logger().info(f"minimax MPC, N = {params.horizon}, Nu = {params.control_horizon}, "
@@ -192,7 +209,7 @@ class MpcNode(Node):
         stamp, eta, nu = self._state
         reference_stamp, y_ref = self._reference
         if self._solved and self._solved[0] == stamp:
-            self._wrench.publish(self._solved[1])   # a re-sent sample: the same answer
+            self._publish(*self._solved[1:])        # a re-sent sample: the same answer
             return
         if self._sil.lockstep and reference_stamp != stamp:
             return                                  # wait for the pair of this stamp
@@ -212,9 +229,15 @@ class MpcNode(Node):
             now = round(self.get_clock().now().nanoseconds / self._sample_ns)
             eta, nu = self._mpc.present(eta, nu, min(round(stamp / self._sample_ns), now), now)
         result = self._mpc.solve(eta, nu, y_ref)
-        wrench = wrench_data(result.tau, stamp)
-        self._solved = (stamp, wrench)
-        self._wrench.publish(wrench)
+        setpoints, allocation = None, {}
+        if self._thrusters is not None:
+            thrust = getattr(result, "thrust", None)    # the MPC's, planned in thruster space
+            if thrust is None:                          # the PID's tau, allocated as the plain loop's plant does
+                thrust, clipped = self._thrusters.allocate(result.tau)
+                allocation = {ALLOCATION_CLIPPED_KEY: clipped}
+            setpoints = thrust_data(thrust, self._thrusters.names, stamp)
+        self._solved = (stamp, wrench_data(result.tau, stamp), setpoints)
+        self._publish(*self._solved[1:])
         if self._estimate is not None:
             self._estimate.publish(wrench_data(self._mpc.estimate, stamp))
         level = ERROR if result.fallback else OK
@@ -224,9 +247,17 @@ class MpcNode(Node):
             "stamp_ns": stamp, "solve_time_s": result.solve_time, "iterations": result.iterations,
             "fallback": result.fallback, "restarted": result.restarted,
             "worst_case_cost": result.worst_case_cost, "refused_references": self._refused,
-            REFERENCE_STAMP_KEY: reference_stamp, REFERENCE_KEY: reference_text(y_ref)})
+            REFERENCE_STAMP_KEY: reference_stamp, REFERENCE_KEY: reference_text(y_ref), **allocation})
+
+    def _publish(self, wrench, setpoints):
+        """A sample's answer: the thruster setpoints first (what a thruster vehicle's plant waits for), then
+        the wrench."""
+        if setpoints is not None:
+            self._setpoints.publish(setpoints)
+        self._wrench.publish(wrench)
 
 
 def main(argv=None):
     return run_node(MpcNode, "mpc_node: velocity-form LPV minimax MPC on OSQP; subscribes "
-                    f"{ODOM} and {REFERENCE}; publishes {WRENCH_CMD}.", SECTIONS, argv)
+                    f"{ODOM} and {REFERENCE}; publishes {WRENCH_CMD} (and, for a vehicle with thrusters, "
+                    f"{THRUST_CMD}).", SECTIONS, argv)

@@ -1,4 +1,4 @@
-"""plant_node: the simulated Naminow-D and its waves; owns the graph's time.
+"""plant_node: the simulated vehicle and its waves; owns the graph's time.
 
 The plant, its actuators, the waves, the current and the odometry are the plain loop's
 (auv_sim.simulator.assembly: read_plant_config, SimulatedPlant); this node adds time and topics.
@@ -17,6 +17,12 @@ wrench is applied, an ERROR goes to /diagnostics, and the run goes on. So on a b
 the trajectory is the same as on an idle one.
 Free-running (`sil.lockstep: false`): the plant steps on a wall timer at
 `sil.real_time_factor`, holding the newest command (wall time is the point there).
+A vehicle with thrusters (`vehicle.actuators.kind: thrusters`) takes its command as thruster setpoints
+(/auv/thrust_cmd, a sensor_msgs/JointState of one thrust per thruster, named and ordered as the vehicle file
+lists them) in place of the wrench: the plant waits for those, applies them through its thrusters (each
+clipped to its limits and lagged, tau = B u) as the plain loop's SimulatedPlant.step(tau, thrust) does, and
+publishes what they delivered on /auv/thrust_applied beside the wrench they made. Which command it waits for
+is the vehicle's actuators' kind, never what happens to arrive, so the lockstep chain stays deterministic.
 A non-finite or out-of-bounds state (auv_msgs_py.core.bounds) stops the plant at once
 with a `plant_diverged` fault.
 The run ends where the plain loop's ends: at the sample whose state guidance answers with a
@@ -51,7 +57,7 @@ from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import FluidPressure, Imu
+from sensor_msgs.msg import FluidPressure, Imu, JointState
 
 from auv_msgs_py.core.clock import sample_ns
 from auv_msgs_py.core.frames import as_measured
@@ -77,6 +83,8 @@ from auv_msgs_py.ros.topics import (
     SENSOR_HANDOVER,
     TF,
     TF_STATIC,
+    THRUST_APPLIED,
+    THRUST_CMD,
     WRENCH_APPLIED,
     WRENCH_CMD,
     TFMessage,
@@ -87,8 +95,10 @@ from auv_msgs_py.ros.wire import (
     odometry_data,
     odometry_transform_data,
     read_mission_status,
+    read_thrust,
     read_wrench,
     static_transform_data,
+    thrust_data,
     wrench_data,
 )
 from auv_sim.simulator.assembly import SimulatedPlant, read_plant_config
@@ -134,6 +144,13 @@ class PlantNode(Node):
             self._truth = self.create_publisher(Odometry, GROUND_TRUTH, WRITER_QOS[GROUND_TRUTH])
         self._clock = self.create_publisher(ClockMsg, CLOCK, WRITER_QOS[CLOCK])
         self._applied = self.create_publisher(WrenchStamped, WRENCH_APPLIED, WRITER_QOS[WRENCH_APPLIED])
+        # The command the loop waits for: the wrench, or with thrusters each thruster's setpoint (module docstring).
+        layout = config.vehicle.actuators
+        self._thruster_names = None if layout is None else layout.names
+        self._command_topic = WRENCH_CMD if layout is None else THRUST_CMD
+        self._zero_command = np.zeros(6 if layout is None else len(layout.thrusters))
+        self._thrust_applied = (None if layout is None else
+                                self.create_publisher(JointState, THRUST_APPLIED, WRITER_QOS[THRUST_APPLIED]))
         self._disturbance = self.create_publisher(WrenchStamped, DISTURBANCE, WRITER_QOS[DISTURBANCE])
         self._path = self.create_publisher(Path, PATH_FLOWN, WRITER_QOS[PATH_FLOWN])
         self._current_out = None if self._world.current is None else self.create_publisher(TwistStamped, CURRENT,
@@ -159,12 +176,12 @@ class PlantNode(Node):
             self._tf_static = self.create_publisher(TFMessage, TF_STATIC, TRANSFORM_WRITER_QOS[TF_STATIC])
             self._tf_static.publish(static_transform_data(sample_ns(0, self._sample_time)))  # odom is map from t_0
         self._diagnostics = Diagnostics(self)
-        self._alive_writers = None      # alive writers on /auv/wrench_cmd, once DDS has said
-        # Before the wrench's subscription: a status and a wrench that are both waiting are taken in this order.
+        self._alive_writers = None      # alive writers on the command topic, once DDS has said
+        # Before the command's subscription: a status and a command that are both waiting are taken in this order.
         self.create_subscription(DiagnosticArray, MISSION_STATUS, self._on_mission_status, INPUT_QOS, raw=True)
         self._commands = self.create_subscription(
-            WrenchStamped, WRENCH_CMD, self._on_wrench, INPUT_QOS, raw=True,
-            event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_liveliness))
+            WrenchStamped if layout is None else JointState, self._command_topic, self._on_command, INPUT_QOS,
+            raw=True, event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_liveliness))
 
         self._k = 0
         self._loop_closed = False
@@ -172,7 +189,7 @@ class PlantNode(Node):
         self.ended = False              # the process may end (run_node): the run's end, with sil.exit_at_end
         self._fallbacks = 0
         self._stale = 0
-        self._command = None            # free-running: (tau, wall time received)
+        self._command = None            # free-running: (tau or thrusts, wall time received)
         self._sample_started = self._last_sent = time.monotonic()
         self._gone_since = None         # wall time since which the MPC has been gone
         wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -220,7 +237,8 @@ class PlantNode(Node):
         """No MPC to wait for: its publisher left the graph, or DDS says no writer is alive."""
         if self._alive_writers == 0:
             return True
-        return not any(info.node_name == MPC_NODE_NAME for info in self.get_publishers_info_by_topic(WRENCH_CMD))
+        return not any(info.node_name == MPC_NODE_NAME
+                       for info in self.get_publishers_info_by_topic(self._command_topic))
 
     def _on_mission_status(self, data):
         try:
@@ -245,16 +263,17 @@ class PlantNode(Node):
                 publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
             self.ended = True
 
-    def _on_wrench(self, data):
+    def _on_command(self, data):
         if self._halted:
             return                      # the run has ended, or the plant diverged: nothing more to integrate
         try:
-            stamp, tau = read_wrench(data)
+            stamp, command = (read_wrench(data) if self._thruster_names is None
+                              else read_thrust(data, self._thruster_names))
         except BadMessage as error:
-            self._diagnostics.drop(WRENCH_CMD, error, self.stamp)
+            self._diagnostics.drop(self._command_topic, error, self.stamp)
             return
         if not self._sil.lockstep:
-            self._command = (tau, time.monotonic())
+            self._command = (command, time.monotonic())
             return
         if stamp != self.stamp:
             self._stale += 1            # a re-sent or late command for another sample
@@ -262,7 +281,7 @@ class PlantNode(Node):
         if not self._loop_closed and self._odom.get_subscription_count() < self._sil.min_subscribers:
             return                      # hold t_0 until every expected listener is there
         self._loop_closed = True
-        self._step(tau)
+        self._step(command)
 
     def _on_watchdog(self):
         now = time.monotonic()
@@ -273,14 +292,14 @@ class PlantNode(Node):
             self._gone_since = now if self._gone_since is None else self._gone_since
             if now - self._gone_since >= self._sil.command_timeout_s:
                 self._gone_since = None
-                self._fallback(f"no wrench for t = {self.stamp * 1e-9:.1f} s and no MPC on {WRENCH_CMD} for "
-                               f"{self._sil.command_timeout_s} s: applied the zero wrench", "command_timeouts")
+                self._fallback(f"no wrench for t = {self.stamp * 1e-9:.1f} s and no MPC on {self._command_topic} "
+                               f"for {self._sil.command_timeout_s} s: applied the zero wrench", "command_timeouts")
                 return
         else:
             self._gone_since = None
         if now - self._last_sent >= self._sil.resend_period_s:
             if not self._loop_closed:
-                self.get_logger().info(f"waiting for the first command on {WRENCH_CMD}",
+                self.get_logger().info(f"waiting for the first command on {self._command_topic}",
                                        throttle_duration_sec=5.0)
             self._publish_state()
 
@@ -297,14 +316,15 @@ class PlantNode(Node):
         self._fallbacks += 1
         self._diagnostics.fault(self.stamp, kind, reason, self._counters())
         self.get_logger().error(reason, throttle_duration_sec=1.0)
-        self._step(np.zeros(6))
+        self._step(self._zero_command)
 
     def _counters(self):
         return {"sample": self._k, "fallbacks": self._fallbacks, "stale_commands": self._stale}
 
-    def _step(self, tau):
+    def _step(self, command):
+        """Integrate one sample under `command`: tau (FRD [N, N m]), or with thrusters each one's thrust [N]."""
         stamp = self.stamp
-        sample = self._world.step(tau)
+        sample = self._world.step(command) if self._thruster_names is None else self._world.step(None, command)
         if sample.diverged:
             self._halted = f"plant diverged at t = {(stamp * 1e-9) + self._sample_time:.2f} s: {sample.diverged}"
             # Stamped with the last sample the plant published: the run's last state.
@@ -326,6 +346,8 @@ class PlantNode(Node):
         # What acted over the sample goes out after the new state: the loop waits for the state,
         # not for these (so a recorder logs them at t_k+1, when the plant reported them).
         self._applied.publish(wrench_data(sample.applied, stamp))
+        if self._thrust_applied is not None:
+            self._thrust_applied.publish(thrust_data(sample.thrust, self._thruster_names, stamp))
         self._disturbance.publish(wrench_data(sample.disturbance, stamp))
         if sample.current is not None:
             self._current_out.publish(current_data(sample.current, stamp))
@@ -334,7 +356,8 @@ class PlantNode(Node):
 
 
 def main(argv=None):
-    return run_node(PlantNode, "plant_node: the Naminow-D 6-DoF plant and its waves; publishes "
+    return run_node(PlantNode, "plant_node: the 6-DoF plant of the vehicle file and its waves; publishes "
                     f"{ODOM}, {CLOCK}, {DISTURBANCE}, {WRENCH_APPLIED}, {PATH_FLOWN} (and, with the navigation sensors "
-                    f"on, {IMU}, {DVL}, {PRESSURE}, {POSITION_FIX}); subscribes {WRENCH_CMD}.",
+                    f"on, {IMU}, {DVL}, {PRESSURE}, {POSITION_FIX}; with thrusters, {THRUST_APPLIED}); subscribes "
+                    f"{WRENCH_CMD} (with thrusters, {THRUST_CMD}).",
                     SECTIONS, argv)

@@ -28,10 +28,11 @@ from ros_messages import (
     wrench_msg,
 )
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
 from auv_msgs_py.core.frames import MAP_FRAME, eta_to_pose_enu, ned_to_enu
 from auv_msgs_py.ros import wire
-from auv_msgs_py.ros.conversions import BadMessage, MissionProgress, status, time_msg
+from auv_msgs_py.ros.conversions import BadMessage, MissionProgress, status, thrust_state, time_msg
 from auv_msgs_py.ros.markers import PathTrail
 
 finite = st.floats(-1e3, 1e3, allow_subnormal=True)
@@ -173,6 +174,35 @@ def test_reference_and_wrench_are_read_as_the_conversions_read_the_objects(nanos
     assert_same(wire.read_wrench, wrench_from_msg, wrench)
 
 
+THRUSTERS = tuple(f"thruster_{i}" for i in range(1, 9))
+
+
+def thrust_msg(thrust, names, nanoseconds, frame_id="base_link", position=(), velocity=()):
+    msg = JointState(name=list(names), position=list(position), velocity=list(velocity), effort=list(thrust))
+    msg.header.stamp, msg.header.frame_id = time_msg(nanoseconds), frame_id
+    return msg
+
+
+@given(st.lists(finite, max_size=9), stamp)
+def test_thruster_setpoints_are_written_as_rclpy_writes_a_joint_state(thrust, nanoseconds):
+    names = [f"thruster_{i}" for i in range(1, len(thrust) + 1)]
+    decoded_equal(wire.thrust_data(np.array(thrust), names, nanoseconds), thrust_msg(thrust, names, nanoseconds))
+
+
+@given(stamp, frame, st.lists(any_float | finite, min_size=8, max_size=8), st.integers(0, 9),
+       st.sampled_from([THRUSTERS, THRUSTERS[::-1], THRUSTERS[:7], ("a",) * 8]), st.booleans())
+def test_thruster_setpoints_are_read_as_the_conversions_read_the_object(nanoseconds, frame_id, values, count,
+                                                                        names, with_state):
+    """Any names, efforts of another count, a position and velocity filled in (read past): what the
+    conversions make of rclpy's object, for the plant (its thrusters by name) and a listener (any names)."""
+    state = values[:len(names)] if with_state else ()
+    for frame in (frame_id, "base_link"):
+        msg = thrust_msg(values[:count], names, nanoseconds, frame, state, state)
+        assert_same(lambda data: wire.read_thrust(data, THRUSTERS),
+                    lambda m: thrust_state(m.header.frame_id, m.name, m.effort, THRUSTERS), msg)
+        assert_same(wire.read_thrust, lambda m: thrust_state(m.header.frame_id, m.name, m.effort), msg)
+
+
 @pytest.mark.parametrize("orientation", [(1e308, 1e308, 0.0, 0.0), (1e-300, 0.0, 0.0, 0.0)])
 def test_a_quaternion_whose_norm_is_not_a_float_is_refused(orientation):
     """Finite components whose norm overflows (or underflows to zero) name no rotation: a drop, not a crash."""
@@ -208,6 +238,11 @@ def test_big_endian_messages_are_read_too():
     stamp_ns, tau = wire.read_wrench(swapped)
     assert stamp_ns == 1_500_000_000 and tau.tobytes() == wire.read_wrench(data)[1].tobytes()
     assert wire.read_stamp(b"\x00\x00\x00\x00" + struct.pack(">iI", -2, 5)) == -1_999_999_995
+    # JointState: the stamp, "base_link\0" padded, two names "a\0" and "b\0" padded, empty position and velocity,
+    # two efforts aligned to 8
+    setpoints = wire.thrust_data(np.array([1.5, -40.25]), ["a", "b"], 7)
+    stamp_ns, thrust = wire.read_thrust(big_endian(setpoints, "iII10s2xII2s2xI2s2xIII2d"), ["a", "b"])
+    assert stamp_ns == 7 and thrust.tolist() == [1.5, -40.25]
 
 
 @pytest.mark.parametrize("read, data", [
@@ -216,7 +251,8 @@ def test_big_endian_messages_are_read_too():
     (wire.read_wrench, wire.wrench_data(np.zeros(6), 5)),
     (wire.read_stamp, wire.clock_data(5)),
     (wire.read_diagnostic_array, wire.diagnostic_array_data(5, [(b"\x01", "/mpc", "m", "auv", {"k": 1.0})] * 2)),
-], ids=["odometry", "reference", "wrench", "clock", "diagnostics"])
+    (wire.read_thrust, wire.thrust_data(np.arange(8.0), THRUSTERS, 5)),
+], ids=["odometry", "reference", "wrench", "clock", "diagnostics", "thrust"])
 def test_malformed_bytes_are_refused_as_bad_messages(read, data):
     read(data)
     for cut in range(len(data)):            # every truncation
@@ -273,6 +309,9 @@ MUTATED = {      # message type, reader, the old path (rclpy's object and the co
                     lambda m: (time_stamp(m), [wire.Status(s.level, s.name, s.message, s.hardware_id,
                                                            {kv.key: kv.value for kv in s.values}) for s in m.status]),
                     serialize_message(SAMPLE_ARRAY)),
+    "thrust": (JointState, lambda data: wire.read_thrust(data, THRUSTERS),
+               lambda m: (time_stamp(m), thrust_state(m.header.frame_id, m.name, m.effort, THRUSTERS)),
+               serialize_message(thrust_msg(np.linspace(-40.0, 50.0, 8), THRUSTERS, 7, position=[1.0] * 8))),
 }
 
 

@@ -187,6 +187,17 @@ def test_get_prints_the_value_the_preset_gives_as_ros2_param_get_does(graph_node
     assert out == f"{label} {paper_value(name)}\n"
 
 
+def test_a_vehicle_descriptions_key_the_file_leaves_out_is_declared_and_not_set(graph_nodes, domain_id, capsys):
+    """The Naminow-D sets no linear damping: the key is listed, described as a double array, and `get` says
+    "Parameter not set." as `ros2 param get` does (rclpy answers no value, as for an undeclared name)."""
+    status, out, err = param(capsys, domain_id, "get", "plant", "vehicle.linear_damping")
+    assert (status, out) == (EXIT_COMPLETE, "Parameter not set.\n"), err
+    status, out, err = param(capsys, domain_id, "describe", "mpc", "vehicle.actuators.thruster_max_forward_n")
+    assert status == EXIT_COMPLETE and "  Type: double array" in out.splitlines(), err
+    status, out, err = param(capsys, domain_id, "list", "plant", "--filter", r"vehicle\.actuators\.")
+    assert status == EXIT_COMPLETE and "  vehicle.actuators.kind" in out.splitlines(), err
+
+
 def test_set_of_a_read_only_parameter_exits_2_with_the_nodes_reason(graph_nodes, domain_id, capsys):
     status, out, err = param(capsys, domain_id, "set", "mpc", "sample_time_s", "0.2")
     assert status == EXIT_BAD_INPUT

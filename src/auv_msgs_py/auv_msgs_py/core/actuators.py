@@ -147,6 +147,12 @@ class ThrusterLayout:
         return thrust, bool(np.any(thrust != unconstrained))
 
     @property
+    def names(self):
+        """('thruster_1', ..., 'thruster_n'): each thruster's name, in the vehicle file's order (the names its
+        setpoints are published under, auv_msgs_py.ros.topics.THRUST_CMD)."""
+        return tuple(f"thruster_{index + 1}" for index in range(len(self.thrusters)))
+
+    @property
     def controlled_rows(self):
         """The rows of tau (0..5) the vehicle controls."""
         return [AXES.index(axis) for axis in self.controlled_axes]

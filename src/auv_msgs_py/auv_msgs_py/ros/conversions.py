@@ -129,6 +129,19 @@ def wrench_state(frame_id, force, torque):
     return body_6d_flu_to_frd(force + torque)
 
 
+def thrust_state(frame_id, names, effort, expected_names=None):
+    """The thrusts [N] of a sensor_msgs/JointState of thruster setpoints (its names and efforts), checked: in
+    base_link, naming the thrusters `expected_names` in their order (any names when None: a listener's
+    reading of the plant's own record), one finite effort each within FORCE_LIMIT_N."""
+    _frame(frame_id, BODY_FRAME)
+    if expected_names is not None and tuple(names) != tuple(expected_names):
+        raise BadMessage("name", f"expected the thrusters {list(expected_names)}, got {list(names)}",
+                         "unexpected thrusters")
+    if len(effort) != len(names):
+        raise BadMessage("effort", f"{len(effort)} thrusts for {len(names)} thrusters", "wrong length")
+    return np.array(_finite(effort, "effort", FORCE_LIMIT_N, "N"))
+
+
 def path_msg(points_enu, stamp):
     """A mission as a Path in map (positions only; orientation identity)."""
     msg = Path()
@@ -168,6 +181,9 @@ REFERENCE_KEY, REFERENCE_STAMP_KEY = "y_ref", "reference_stamp_ns"
 # A node's record of the parameters it changed at a sample: the JSON list of ParameterChange.as_dict()
 # (auv_msgs_py.core.tuning), on a /diagnostics status of that stamp.
 PARAMETER_CHANGES_KEY = "parameter_changes"
+# A thruster vehicle flown by a controller that commands a generalised force (the PID): the MPC node's record
+# of each solve says whether allocating it to the thrusters had to clip a thrust (the run log counts them).
+ALLOCATION_CLIPPED_KEY = "allocation_clipped"
 
 
 def reference_text(y_ref):

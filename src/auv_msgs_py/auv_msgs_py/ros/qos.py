@@ -41,8 +41,9 @@ STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
 # The nodes' readers of the data flow: reliable, deep, and no replay of the past for a (re)started node.
 INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-# The MPC's writer on /auv/wrench_cmd: as STREAM_QOS, with a finite liveliness lease, so that the
-# plant can tell a dead MPC (a fault: the zero-wrench fallback) from a slow one (waited for).
+# The MPC's writer on /auv/wrench_cmd (and /auv/thrust_cmd, a thruster vehicle's command): as STREAM_QOS, with a
+# finite liveliness lease, so that the plant can tell a dead MPC (a fault: the zero-command fallback) from a slow
+# one (waited for).
 # Readers keep INPUT_QOS: a reader that requested this lease would refuse every writer that
 # offers none (any other tool's publisher), and DDS tracks each writer's offered lease anyway.
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
@@ -86,6 +87,8 @@ WRITER_QOS = {
     # The navigation node's estimate, and with navigation the lockstep chain's own three: streams like the state.
     topics.NAVIGATION_ODOM: STREAM_QOS, topics.SENSOR_HANDOVER: STREAM_QOS, topics.NAVIGATION_EPOCH: STREAM_QOS,
     topics.CONTROL_ODOM: STREAM_QOS,
+    # A thruster vehicle's command is the MPC's command like the wrench; what its thrusters delivered a stream.
+    topics.THRUST_CMD: COMMAND_QOS, topics.THRUST_APPLIED: STREAM_QOS,
 }
 # The transform tree's writers (topics.TRANSFORM_TOPICS), and the durability a bag records each with
 # (rosbag2 writes the publisher's offered profile: /tf_static transient-local).

@@ -22,7 +22,7 @@ from geometry_msgs.msg import (
 )
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, TimeReference
+from sensor_msgs.msg import FluidPressure, Imu, JointState, TimeReference
 from visualization_msgs.msg import MarkerArray
 
 # A ROS install's (ros-jazzy-tf2-msgs); PyPI has no tf2_msgs.
@@ -35,6 +35,9 @@ ODOM = "/auv/odom"
 REFERENCE = "/auv/reference"
 WRENCH_CMD = "/auv/wrench_cmd"
 WRENCH_APPLIED = "/auv/wrench_applied"     # the command after saturation or fallback
+# A vehicle with thrusters (vehicle.actuators.kind: thrusters): each thruster's setpoint, and what it delivered.
+THRUST_CMD = "/auv/thrust_cmd"
+THRUST_APPLIED = "/auv/thrust_applied"
 DISTURBANCE = "/auv/disturbance"
 WAYPOINTS = "/auv/waypoints"
 MISSION_STATUS = "/auv/mission_status"
@@ -80,16 +83,25 @@ TOPIC_TYPES = {ODOM: Odometry, REFERENCE: PoseStamped, WRENCH_CMD: WrenchStamped
                CURRENT: TwistStamped, GROUND_TRUTH: Odometry, DISTURBANCE_ESTIMATE: WrenchStamped,
                IMU: Imu, DVL: TwistWithCovarianceStamped, PRESSURE: FluidPressure,
                POSITION_FIX: PoseWithCovarianceStamped, NAVIGATION_ODOM: Odometry, SENSOR_HANDOVER: DiagnosticArray,
-               NAVIGATION_EPOCH: TimeReference, CONTROL_ODOM: Odometry}
+               NAVIGATION_EPOCH: TimeReference, CONTROL_ODOM: Odometry, THRUST_CMD: JointState,
+               THRUST_APPLIED: JointState}
 # What each topic carries, who publishes it and in which frame (auv_msgs_py.core.frames): the
 # documentation's topic reference is generated from this table and the two above.
 TOPIC_DESCRIPTIONS = {
     ODOM: "plant: the state the controllers get (map ENU pose, base_link FLU twist), with the navigation "
           "errors of sensors.odometry.* and a covariance that matches them",
     REFERENCE: "guidance: the 6-D LOS reference pose in map (position and roll, pitch, yaw references)",
-    WRENCH_CMD: "MPC (or PID): the generalised force tau it computed, base_link FLU",
+    WRENCH_CMD: "MPC (or PID): the generalised force tau it computed, base_link FLU (with thrusters, B u of its thrust "
+                "setpoints u, for the record: the plant applies /auv/thrust_cmd)",
     WRENCH_APPLIED: "plant: the wrench it applied, after the actuator bound, lag or failure and the zero-wrench "
                     "fallback, base_link FLU",
+    THRUST_CMD: "MPC (or PID), a vehicle with thrusters (vehicle.actuators.kind: thrusters): each thruster's thrust "
+                "setpoint [N] along its own direction, the effort of its name (thruster_1, ... in the vehicle file's "
+                "order), position and velocity empty; what the plant of such a vehicle applies (the PID's tau "
+                "allocated as B^+ tau, clipped to each thruster's limits), in place of /auv/wrench_cmd",
+    THRUST_APPLIED: "plant, a vehicle with thrusters: the thrusts its thrusters delivered over the sample (each "
+                    "setpoint clipped to its limits and lagged by its time constant) [N], as /auv/thrust_cmd names "
+                    "them",
     DISTURBANCE: "plant: the wave force it applied, base_link FLU",
     WAYPOINTS: "guidance: the mission, waypoints in map; a Path published to it replaces the mission",
     MISSION_STATUS: "guidance: the mission's progress at the sample of header.stamp, one status of key/value pairs: "

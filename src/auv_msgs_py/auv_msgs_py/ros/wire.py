@@ -54,6 +54,7 @@ from auv_msgs_py.ros.conversions import (
     mission_status_values,
     odometry_state,
     reference_state,
+    thrust_state,
     value_text,
     wrench_state,
 )
@@ -126,6 +127,17 @@ class _Reader:
             raise BadMessage(field, f"{count} elements cannot fit in {len(self._data)} bytes", "malformed")
         return count
 
+    def double_sequence(self, field):
+        """A float64[] (its count, then its elements aligned to 8 when there are any, as Fast CDR writes it)."""
+        count = self.count(field, 8)
+        if not count:
+            return ()
+        self._offset += -(self._offset - _ORIGIN) % 8
+        layout = struct.Struct(self._structs["uint32"].format[0] + f"{count}d")
+        values = layout.unpack_from(self._data, self._offset)
+        self._offset += layout.size
+        return values
+
     def skip_covariance(self):
         """Past a float64[36] (the nodes use no covariance); struct.error if the message ends before it does."""
         self._offset += -(self._offset - _ORIGIN) % 8 + 8 * COVARIANCE_SIZE
@@ -171,6 +183,20 @@ def read_wrench(data):
         return reader.stamp_ns(), reader.string("header.frame_id"), reader.doubles("vector6")
     stamp, frame_id, wrench = _read(data, parse)
     return stamp, wrench_state(frame_id, wrench[:3], wrench[3:])
+
+
+def read_thrust(data, names=None):
+    """(stamp [ns], thrust [N] (n,)) from a serialized sensor_msgs/JointState of thruster setpoints
+    (topics.THRUST_CMD, THRUST_APPLIED), its thrusters named `names` in order (None: any); position and
+    velocity, which a thruster's setpoint leaves empty, are read past and not used."""
+    def parse(reader):
+        stamp, frame_id = reader.stamp_ns(), reader.string("header.frame_id")
+        read_names = [reader.string("name") for _ in range(reader.count("name", 5))]    # a string: 4 + its NUL
+        reader.double_sequence("position")
+        reader.double_sequence("velocity")
+        return stamp, frame_id, read_names, reader.double_sequence("effort")
+    stamp, frame_id, read_names, effort = _read(data, parse)
+    return stamp, thrust_state(frame_id, read_names, effort, names)
 
 
 def read_stamp(data):
@@ -318,6 +344,23 @@ def wrench_data(tau, stamp):
     writer = _Writer()
     writer.header(stamp, BODY_FRAME)
     writer.doubles(tuple(body_6d_frd_to_flu(tau)))
+    return writer.data()
+
+
+def thrust_data(thrust, names, stamp):
+    """Thruster setpoints (or the thrusts delivered) as a sensor_msgs/JointState in base_link, serialized: each
+    thruster by its name, its thrust [N] along its own direction as its effort, position and velocity empty
+    (docs/graph.md says why this message)."""
+    writer = _Writer()
+    writer.header(stamp, BODY_FRAME)
+    writer.uint32(len(names))
+    for name in names:
+        writer.string(name)
+    writer.uint32(0)                    # position[]
+    writer.uint32(0)                    # velocity[]
+    writer.uint32(len(thrust))
+    if len(thrust):
+        writer.doubles(tuple(float(v) for v in thrust))
     return writer.data()
 
 

@@ -327,7 +327,8 @@ class _Run:
         """The RunLog up to `stop`, with its fault (the failure, else the plant's divergence, else
         the stop request that cut the mission short) and the signal that stopped it."""
         scenario, monitor = self.graph.scenario, self.monitor
-        log = monitor.run_log(self.stop, scenario.sample_time, scenario.input_bound, self.wall_time_s)
+        log = monitor.run_log(self.stop, scenario.sample_time, scenario.input_bound, self.wall_time_s,
+                              scenario.thrust_limits)
         log.start_up_s = self.wall_time_s if self.start_up_s is None else min(self.start_up_s, self.wall_time_s)
         diverged = [values["message"] for key, values in monitor.fault_events.items()
                     if key[0] == "plant_diverged" and key[2] <= self.stop]

@@ -12,11 +12,14 @@ def open_run_bag(directory, scenario: Scenario):
     """A bag for one run, its metadata holding what the report needs beyond the topics, and the
     environment that made the run (sil.provenance), which the report made from the bag carries."""
     from auv_sim.sil.provenance import compact, environment
+    limits = scenario.thrust_limits
     return BagWriter(directory, custom_data={
         "preset": scenario.name, "seed": scenario.waves.seed, "waves": scenario.waves.enabled,
         "sample_time_s": scenario.sample_time, "input_bound": json.dumps(scenario.input_bound.tolist()),
         "sphere_of_acceptance_m": scenario.guidance.sphere_of_acceptance,
         "circle_of_acceptance_m": scenario.guidance.circle_of_acceptance, "t_max_s": scenario.t_max,
+        # A thruster vehicle's (reverse, forward) limits [N]: its thrusters' metrics.
+        **({} if limits is None else {"thrust_limits": json.dumps([side.tolist() for side in limits])}),
         "environment": compact(environment())})
 
 

@@ -2,7 +2,8 @@
 
 The bag's messages are fed, as the CDR bytes they were recorded as, to the
 same RunAssembler the live graph uses, so the metrics equal the live run's. What the
-topics do not carry (sample time, input bound, sphere of acceptance, t_max, wall time)
+topics do not carry (sample time, input bound, a thruster vehicle's thrust limits, sphere of acceptance,
+t_max, wall time)
 comes from the bag's metadata.yaml `custom_data`, which `auv-sil run` writes; for another
 bag the sample time is taken from the odometry stamps and the rest is left out.
 
@@ -55,7 +56,9 @@ def load_run(directory):
     stop = min(ends) if ends else last
     if custom.get("stop_stamp_ns") not in (None, "None"):
         stop = int(custom["stop_stamp_ns"])     # where the live run ended (a stop request, a dead plant)
-    log = run.run_log(stop, sample_time, bound, float(custom.get("wall_time_s", 0.0)))
+    limits = tuple(np.array(side) for side in json.loads(custom["thrust_limits"])) if "thrust_limits" in custom \
+        else None
+    log = run.run_log(stop, sample_time, bound, float(custom.get("wall_time_s", 0.0)), limits)
     log.environment = json.loads(custom["environment"]) if "environment" in custom else None
     if "recorder_errors" in custom and not log.faults.count("recorder_errors"):
         for event in json.loads(custom["recorder_errors"]):

@@ -17,6 +17,7 @@ from auv_msgs_py.core.clock import sample_ns
 from auv_msgs_py.core.frames import enu_to_ned
 from auv_msgs_py.core.tuning import ParameterChange
 from auv_msgs_py.ros.conversions import (
+    ALLOCATION_CLIPPED_KEY,
     DROP_PREFIX,
     FIRST_DROP_KEY,
     PARAMETER_CHANGES_KEY,
@@ -34,6 +35,7 @@ from auv_msgs_py.ros.topics import (
     MISSION_STATUS,
     ODOM,
     REFERENCE,
+    THRUST_APPLIED,
     WRENCH_APPLIED,
 )
 from auv_msgs_py.ros.wire import (
@@ -42,6 +44,7 @@ from auv_msgs_py.ros.wire import (
     read_mission_status,
     read_odometry,
     read_reference,
+    read_thrust,
     read_wrench,
 )
 from auv_sim.sil.metrics import FAULT_KINDS, Faults
@@ -57,12 +60,13 @@ class RunAssembler:
     are a node's cumulative counts of refused messages (a respawned node counts from 0 again).
     """
 
-    topics = (ODOM, GROUND_TRUTH, WRENCH_APPLIED, DISTURBANCE, DISTURBANCE_ESTIMATE, REFERENCE, DIAGNOSTICS,
-              MISSION_STATUS)
+    topics = (ODOM, GROUND_TRUTH, WRENCH_APPLIED, THRUST_APPLIED, DISTURBANCE, DISTURBANCE_ESTIMATE, REFERENCE,
+              DIAGNOSTICS, MISSION_STATUS)
 
     def __init__(self):
         self.states, self.applied, self.disturbance, self.references, self.solver = {}, {}, {}, {}, {}
         self.estimates = {}             # stamp -> the MPC node's observer's d_hat, when it has one
+        self.thrust = {}                # stamp -> the thrusts a thruster vehicle's plant delivered [N]
         self.solved_references = {}     # stamp -> the reference the MPC solved that sample for (its record)
         self.truth = {}                 # /auv/ground_truth by stamp: with navigation errors, the log's state
         self.progress = []              # MissionProgress, in stamp order
@@ -76,6 +80,7 @@ class RunAssembler:
             ODOM: self._on_odometry,
             GROUND_TRUTH: self._keyed(self.truth, read_odometry),
             WRENCH_APPLIED: self._keyed(self.applied, read_wrench),
+            THRUST_APPLIED: self._keyed(self.thrust, read_thrust),
             DISTURBANCE: self._keyed(self.disturbance, read_wrench),
             DISTURBANCE_ESTIMATE: self._keyed(self.estimates, read_wrench),
             REFERENCE: self._keyed(self.references, read_reference),
@@ -116,7 +121,8 @@ class RunAssembler:
             try:
                 solve = None if "solve_time_s" not in values else (
                     float(values["solve_time_s"]), entry.message, int(values["iterations"]),
-                    values.get("fallback") == "True", values.get("restarted") == "True")
+                    values.get("fallback") == "True", values.get("restarted") == "True",
+                    values.get(ALLOCATION_CLIPPED_KEY) == "True")
                 solved_for = (reference_from_text(values[REFERENCE_KEY]) if solve and REFERENCE_KEY in values
                               and values.get(REFERENCE_STAMP_KEY) == str(stamp) else None)
                 drops = {tuple(key[len(DROP_PREFIX):].split(" | ", 1)): int(value)
@@ -200,16 +206,18 @@ class RunAssembler:
         stamps = [s for s in self.states if s < stop]
         return stop in self.states and all(s in self.applied and s in self.solver for s in stamps)
 
-    def run_log(self, stop, sample_time, input_bound, wall_time):
+    def run_log(self, stop, sample_time, input_bound, wall_time, thrust_limits=None):
         """The run up to the sample `stop` as a RunLog (states to stop, inputs before it).
 
         Only aligned samples enter the series: sample k needs its odometry and reference and,
         before `stop`, the applied wrench and the MPC's record; any other is counted in
-        faults.missing_samples (with the time of the first), never silently skipped.
+        faults.missing_samples (with the time of the first), never silently skipped. A thruster
+        vehicle's run (`thrust_limits`: each thruster's (reverse, forward) limits [N]) has the thrusts
+        delivered too, and the samples whose allocation the MPC node's record says was clipped.
         """
         log = RunLog(waypoints_ned=enu_to_ned(self.progress[-1].waypoints_enu),
                      input_bound=np.asarray(input_bound), sample_time=sample_time, wall_time=wall_time,
-                     stop_ns=stop)
+                     stop_ns=stop, thrust_limits=thrust_limits)
         last = int(round(stop * 1e-9 / sample_time))
         for k in range(last + 1):
             stamp = sample_ns(k, sample_time)
@@ -230,8 +238,11 @@ class RunAssembler:
             log.leg_start.append(enu_to_ned(progress.leg_start))
             log.leg_end.append(enu_to_ned(progress.leg_end))
             if not final:
-                solve_time, status, iterations, fallback, restarted = self.solver[stamp]
+                solve_time, status, iterations, fallback, restarted, clipped = self.solver[stamp]
                 log.tau.append(self.applied[stamp])
+                if thrust_limits is not None:   # a sample its plant's record lacks is a gap, not a shift
+                    log.thrust.append(self.thrust.get(stamp, np.full(len(thrust_limits[0]), np.nan)))
+                    log.allocation_clipped += int(clipped)
                 log.disturbance.append(self.disturbance.get(stamp, np.zeros(6)))
                 if self.estimates:      # a sample a respawned MPC never published is a gap, not a shift
                     log.disturbance_estimate.append(self.estimates.get(stamp, np.full(6, np.nan)))

@@ -19,6 +19,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import rclpy
+from rcl_interfaces.msg import ParameterValue
 from rclpy.exceptions import NameValidationException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -296,6 +297,9 @@ def get_parameter(remote, name):
     Returns
     -------
     rcl_interfaces.msg.ParameterValue
+        Of type PARAMETER_NOT_SET for a parameter declared without a value (a vehicle description's
+        optional key the vehicle file does not set): rclpy answers it as it answers an undeclared name,
+        with no value, which the node's list tells apart.
 
     Raises
     ------
@@ -303,9 +307,11 @@ def get_parameter(remote, name):
         The node has declared no parameter `name`.
     """
     values = _answer(remote, remote.client.get_parameters([name]), "get_parameters").values
-    if len(values) != 1:
-        raise _unknown(remote, name)
-    return values[0]
+    if len(values) == 1:
+        return values[0]
+    if name in list_parameters(remote):
+        return ParameterValue()         # declared, not set: value_text's "Parameter not set."
+    raise _unknown(remote, name)
 
 
 def set_parameter(remote, name, text):

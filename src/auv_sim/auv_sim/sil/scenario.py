@@ -28,7 +28,6 @@ from auv_msgs_py.core.params import (
     load_parameter_file,
     package_config,
 )
-from auv_msgs_py.core.schema import VEHICLE_DESCRIPTION
 from auv_msgs_py.core.tuning import read_schedule
 from auv_msgs_py.core.vehicle import vehicle_file
 from auv_sim.simulator.assembly import PlantConfig, read_plant_config
@@ -71,6 +70,12 @@ class Scenario:
     mpc = property(lambda self: self.control.mpc, doc="The MPC's parameters.")
     controller = property(lambda self: self.control.choice, doc="Which controller, and its feedforward.")
 
+    @property
+    def thrust_limits(self):
+        """A thruster vehicle's (reverse, forward) limits per thruster [N], two arrays (n,); None for the box."""
+        layout = self.vehicle.actuators
+        return None if layout is None else (layout.reverse_limits, layout.forward_limits)
+
     def plain_loop_only(self):
         """Why the ROS graph cannot fly this scenario (None: it can): the switches that only the plain
         loop has. `auv-sil run` refuses with it, a campaign's audit leaves such rows out."""
@@ -80,11 +85,6 @@ class Scenario:
         if self.controller.oracle:
             return ("controller.oracle: true (the controller given the true plant and current) is simulated in the "
                     "plain loop (auv-sil simulate, campaigns) only; the graph's MPC knows its model")
-        described = sorted(name for name in flatten(self.parameters) if name in VEHICLE_DESCRIPTION)
-        if described:
-            return (f"the vehicle's {', '.join(described)} (a vehicle file's description beyond the Naminow-D's) "
-                    "is simulated in the plain loop (auv-sil simulate, campaigns) only; the nodes do not declare it "
-                    "yet, so the graph would fly another vehicle")
         if self.controller.latency.enabled and (self.navigation is None or not self.navigation.enabled):
             return ("controller.latency.enabled: true without navigation.enabled (control from the odometry "
                     "predicted to the present) is simulated in the plain loop (auv-sil simulate, campaigns) only; "
