@@ -276,6 +276,8 @@ def test_a_runs_parameters_are_listed_with_the_presets_values_and_a_read_only_on
     assert listed["/mpc.mpc.r"]["value"] == preset["mpc.r"]
     assert listed["/guidance.guidance.sphere_of_acceptance_m"]["value"] == preset["guidance.sphere_of_acceptance_m"]
     assert listed["/plant.waves.seed"]["value"] == preset["waves.seed"]
+    # A vehicle description's key the Naminow-D's file leaves out has no value to show; every other is there.
+    assert "/plant.vehicle.linear_damping" not in listed and listed["/plant.vehicle.length_m"]["value"] == 3.0
     # The sample time is read-only on every node: refused by rclpy, saying so; the value stays.
     assert answer["/mpc.sample_time_s"]["value"] == preset["sample_time_s"] == 0.1 and followed
     assert any("/mpc.sample_time_s" in m and "read-only" in m for m in errors), errors

@@ -193,8 +193,8 @@ class FoxgloveParameters(Node):
 
     Created in the graph's context and spun by its executor, like any node of the graph; `get`
     and `set` are called on the server's threads: they send the requests
-    (rclpy.parameter_client.AsyncParameterClient: list_parameters, get_parameters, set_parameters)
-    and wait for the executor to deliver the answers, for at most `timeout` seconds per request,
+    (rclpy.parameter_client.AsyncParameterClient: list_parameters, get_parameters, get_parameter_types,
+    set_parameters) and wait for the executor to deliver the answers, for at most `timeout` seconds per request,
     one request at a time. The nodes served are `nodes`, and every other node on the domain
     that has parameter services (looked for every DISCOVERY_PERIOD_S, on the executor's thread;
     hidden ones left out). A change a node announces on /parameter_events (a set from anywhere:
@@ -353,7 +353,15 @@ class FoxgloveParameters(Node):
         values = self._call(node, client.get_parameters(names), deadline, "get_parameters").values
         if len(values) == len(names):
             return dict(zip(names, values))
-        # A name the node does not declare empties rclpy's whole answer: then one name at a time.
+        # A name declared without a value (a vehicle description's key its file leaves out) empties rclpy's whole
+        # answer: its type says so (NOT_SET), so the others are asked for again, at once.
+        types = self._call(node, client.get_parameter_types(names), deadline, "get_parameter_types").types
+        if len(types) == len(names):
+            names = [name for name, kind in zip(names, types) if kind != RosType.PARAMETER_NOT_SET]
+            values = self._call(node, client.get_parameters(names), deadline, "get_parameters").values
+            if len(values) == len(names):
+                return dict(zip(names, values))
+        # So does a name the node does not declare (its types' answer is empty too): then one name at a time.
         found = {}
         for name in names:
             values = self._call(node, client.get_parameters([name]), deadline, "get_parameters").values
