@@ -143,3 +143,15 @@ def test_the_bluerov2_as_processes_flies_the_plain_loop_and_its_bag_says_so(tmp_
     assert len(first.position) == len(first.velocity) == 0
     # No lag on the BlueROV2's thrusters: what each was told is what it delivered.
     np.testing.assert_array_equal(np.array([setpoints[k].effort for k in stamps[:-1]]), np.array(plain.thrust))
+
+
+def test_the_lockstep_graph_flies_thruster_faults_as_the_plain_loop_does(domain_id):
+    """Per-thruster losses and a thruster failing mid-run act in the graph's plant as in the plain loop's."""
+    scenario = load_scenario("bluerov2", {"simulation": {"t_max_s": T_MAX_S}, "plant": {"actuators": {
+        "thruster_loss_max": 0.3, "thruster_loss_seed": 11, "failed_thruster": 2, "failure_time_s": 5.0}}})
+    plain = simulate(scenario)
+    graph_log, _ = run_graph(scenario, domain_id=domain_id)
+    assert graph_log.fault is None
+    assert_bit_for_bit(graph_log, plain)
+    thrust = np.asarray(plain.thrust)
+    assert np.all(thrust[50:, 2] == 0.0) and np.any(thrust[:50, 2] != 0.0)     # failed from 5 s (sample 50) on

@@ -7,7 +7,9 @@
 # samples (plant.actuators.failed_thruster at failure_time_s), on the preset's mission and on random
 # ROV missions. The controller knows none of it.
 # auv-sil campaign src/auv_sim/auv_sim/config/campaigns/rov-robustness.yaml --out campaigns/rov-robustness
-# 512 samples per variant (Sobol'), 1536 runs; the variants fly in order.
+# 512 samples per variant (Sobol'), 2560 runs; the variants fly in order, latency-aware control's first:
+# the odometry 0.1-0.2 s late capsizes the ROV's MPC without it (its roll has 1 cm of BG to right it),
+# as the harsher box's delay does the Naminow-D's (docs/robustness.md). The PID is the untuned baseline.
 # Criteria scaled to the vehicle: a cross-track RMS within rho_c = 1.0 m (about two lengths of its
 # 0.457 m; the Naminow-D's box allows 3.0 m, about one of its lengths), roll within 12.5 deg as there.
 preset: bluerov2
@@ -16,6 +18,9 @@ seed: 2029
 sampling: sobol
 t_max_s: 300
 variants:
+  minimax+observer+latency: {mpc.solver: daqp, controller.observer.enabled: true, controller.latency.enabled: true}
+  nominal+observer+latency: {mpc.solver: daqp, controller.observer.enabled: true, controller.latency.enabled: true,
+                             mpc.d_bar: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]}
   minimax: {mpc.solver: daqp}
   nominal+observer: {mpc.solver: daqp, controller.observer.enabled: true, mpc.d_bar: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]}
   pid+observer: {controller.type: pid, controller.observer.enabled: true}
