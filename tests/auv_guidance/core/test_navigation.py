@@ -539,3 +539,35 @@ def test_reset_forgets_the_estimate_and_a_new_initialisation_uses_the_events_hel
     nav.initialise(run.fixes[2], run.trajectory.attitude(run.fixes[2].stamp_ns / SECOND))
     assert nav.newest_stamp_ns == 4 * SECOND                       # the events after the fix applied again
     assert nav.estimate().stamp_ns == 4 * SECOND
+
+
+def test_a_dvl_bias_in_the_state_is_told_apart_from_the_velocity_by_the_fixes():
+    """A DVL that reads a constant 4 mm/s ahead of a vehicle at rest (its bias), fixes that hold it in place:
+    with the bias in the state (dvl_bias_std > 0) the filter puts the reading into the bias and keeps the
+    velocity near zero; counted as white noise, the reading pulls the velocity and the position it integrates."""
+    bias = np.array([0.004, -0.003, 0.0])
+
+    def flown(dvl_bias_std):
+        parameters = NavigationParameters(imu_period_s=0.01, dvl_bias_std=dvl_bias_std, dvl_bias_time_constant_s=1e4,
+                                          initial_velocity_std=0.01, initial_accelerometer_bias_std=1e-4)
+        nav = NavigationFilter(parameters)
+        rest = (0.0, 0.0, -GRAVITY)
+        nav.add_imu(ImuSample(0, rest, (0.0, 0.0, 0.0)))
+        nav.initialise(PositionFix(0, (0.0, 0.0, 5.0), np.eye(3) * 0.01), (0.0, 0.0, 0.0, 1.0))
+        for k in range(1, 12001):                        # 120 s at 100 Hz
+            stamp = k * 10_000_000
+            nav.add_imu(ImuSample(stamp, rest, (0.0, 0.0, 0.0)))
+            if k % 20 == 0:                              # a DVL at 5 Hz
+                nav.fuse(DvlVelocity(stamp, tuple(bias), np.eye(3) * (1e-4 + dvl_bias_std ** 2)))
+            if k % 100 == 0:                             # a fix a second, 0.1 m
+                nav.fuse(PositionFix(stamp, (0.0, 0.0, 5.0), np.eye(3) * 0.01))
+        stamp, nominal, covariance, _ = nav._state_at(None)
+        return np.array(nominal[3:6]), (np.array(nominal[16:19]) if dvl_bias_std else None), covariance
+
+    velocity, estimated_bias, covariance = flown(0.005)
+    assert covariance.shape == (18, 18)
+    np.testing.assert_allclose(estimated_bias[:2], bias[:2], atol=0.001)
+    assert np.all(np.abs(velocity) < 0.001)
+    white_velocity, _, white_covariance = flown(0.0)
+    assert white_covariance.shape == (15, 15)
+    assert np.abs(white_velocity[0]) > 2 * np.abs(velocity[0]) and np.abs(white_velocity[0]) > 0.002

@@ -303,6 +303,18 @@ class NavigationParameters:
         g [m/s^2], down: the gravity the IMU's specific force is taken against and the depth
         converted with (the world's: a filter that assumes another sees the difference as an
         accelerometer bias).
+    dvl_bias_std : float
+        The stationary std of the DVL's velocity bias per axis of its frame [m/s]; 0: not modelled
+        (the DVL's errors taken as white). Above 0 the error state gains db_dvl (18-D): the bias is
+        a first-order Gauss-Markov process (Fossen 2021, Ch. 13), b' = -b / T + w, decaying by
+        exp(-dt / T) over dt with the variance sigma^2 (1 - exp(-2 dt / T)) added, and the DVL's
+        model is h + b_dvl. Its reported covariance is then taken to hold the bias's stationary
+        variance beside the ping's white noise (as the simulated DVL's does,
+        auv_msgs_py.ros.navigation_messages), which the filter now carries in its state: V = the
+        covariance less sigma^2 I. A bias the filter counts as white noise makes successive pings'
+        errors look independent, and the position it integrates from them optimistic.
+    dvl_bias_time_constant_s : float
+        T of the DVL's bias [s].
     imu_sample : str
         What an IMU sample stands for. "point": its values at its stamp, held from it until the next
         sample (a zero-order hold forward). "mean": the means over the period ending at its stamp
@@ -340,15 +352,18 @@ class NavigationParameters:
     initial_gyro_bias_std: float = 0.005             # rad/s
     gravity: float = GRAVITY                         # m/s^2, down
     imu_sample: str = "point"                        # point: held forward; mean: over the period before it
+    dvl_bias_std: float = 0.0                        # m/s per DVL axis; 0: not modelled
+    dvl_bias_time_constant_s: float = 300.0          # s
 
     def __post_init__(self):
         if self.imu_sample not in ("point", "mean"):
             raise ConfigError(f"navigation.imu_sample: expected 'point' or 'mean', got {self.imu_sample!r}")
         for name in ("accelerometer_noise_std", "gyro_noise_std", "accelerometer_bias_random_walk",
                      "gyro_bias_random_walk", "initial_accelerometer_bias_std", "initial_gyro_bias_std",
-                     "atmospheric_pressure"):
+                     "atmospheric_pressure", "dvl_bias_std"):
             self._check(name, 1, lambda value: value >= 0.0, "a number >= 0")
-        for name in ("imu_period_s", "water_density", "buffer_duration_s", "initial_velocity_std", "gravity"):
+        for name in ("imu_period_s", "water_density", "buffer_duration_s", "initial_velocity_std", "gravity",
+                     "dvl_bias_time_constant_s"):
             self._check(name, 1, lambda value: value > 0.0, "a number > 0")
         for name in ("dvl_lever_arm", "depth_lever_arm", "fix_lever_arm"):
             self._check(name, 3, lambda value: True, "3 numbers")
@@ -862,6 +877,9 @@ class NavigationFilter:
         self._imu_period_noise = np.diag(self._noise_rate * self._imu_period)
         self._buffer_ns = int(round(p.buffer_duration_s * 1e9))
         self._imu_means = p.imu_sample == "mean"
+        # dvl_bias_std > 0: the DVL's bias in the state, three values after the 16 of the nominal state.
+        self._dvl_bias = p.dvl_bias_std > 0.0
+        self._size = ERROR_STATE_SIZE + (3 if self._dvl_bias else 0)
 
     # -- the buffer ---------------------------------------------------------------------------
 
@@ -1009,8 +1027,10 @@ class NavigationFilter:
         velocity = _vector3("initialise", "velocity", velocity)
         parameters = self.parameters
         prior = np.diag(parameters.initial_error_std() ** 2)              # dv, dtheta, db_a, db_g
-        covariance = np.zeros((ERROR_STATE_SIZE, ERROR_STATE_SIZE))
-        covariance[3:, 3:] = prior
+        covariance = np.zeros((self._size, self._size))
+        covariance[3:ERROR_STATE_SIZE, 3:ERROR_STATE_SIZE] = prior
+        if self._dvl_bias:                                                  # from its stationary distribution
+            covariance[ERROR_STATE_SIZE:, ERROR_STATE_SIZE:] = np.eye(3) * parameters.dvl_bias_std ** 2
         if velocity_covariance is not None:
             covariance[VELOCITY, VELOCITY] = _covariance("initialise", "velocity_covariance", velocity_covariance, 3)
         if attitude_covariance is not None:
@@ -1035,7 +1055,7 @@ class NavigationFilter:
         covariance[POSITION, POSITION] = fix.covariance + lever @ attitude_part @ lever.T
         covariance[POSITION, ATTITUDE] = lever @ attitude_part
         covariance[ATTITUDE, POSITION] = covariance[POSITION, ATTITUDE].T
-        nominal = (*position.tolist(), *velocity, *attitude, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        nominal = (*position.tolist(), *velocity, *attitude, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) + (0.0,) * (self._size - 15)
         records[:index] = [_Record(key, fix, (fix.stamp_ns, nominal, covariance, held))]
         self._initialised = True
         if len(records) > 1:
@@ -1064,10 +1084,22 @@ class NavigationFilter:
         return (event.stamp_ns, nominal, covariance, held), innovation
 
     def _propagate(self, nominal, covariance, sample, dt):
-        """Nominal state and P after dt [s] of the held sample: P <- F_x P F_x^T + F_i Q_i F_i^T, eq. (269)."""
-        nominal, transition = propagate_nominal(nominal, sample, dt, self.parameters.gravity)
+        """Nominal state and P after dt [s] of the held sample: P <- F_x P F_x^T + F_i Q_i F_i^T, eq. (269)
+        (and the DVL's bias, when modelled, decayed as its Gauss-Markov process: NavigationParameters)."""
         noise = self._imu_period_noise if dt == self._imu_period else np.diag(self._noise_rate * dt)
-        return nominal, transition @ covariance @ transition.T + noise
+        if not self._dvl_bias:
+            nominal, transition = propagate_nominal(nominal, sample, dt, self.parameters.gravity)
+            return nominal, transition @ covariance @ transition.T + noise
+        moved, transition = propagate_nominal(nominal[:16], sample, dt, self.parameters.gravity)
+        decay = math.exp(-dt / self.parameters.dvl_bias_time_constant_s)
+        full = np.eye(self._size)
+        full[:ERROR_STATE_SIZE, :ERROR_STATE_SIZE] = transition
+        full[ERROR_STATE_SIZE:, ERROR_STATE_SIZE:] *= decay
+        impulses = np.zeros((self._size, self._size))
+        impulses[:ERROR_STATE_SIZE, :ERROR_STATE_SIZE] = noise
+        impulses[ERROR_STATE_SIZE:, ERROR_STATE_SIZE:] = np.eye(3) * (self.parameters.dvl_bias_std ** 2
+                                                                        * (1.0 - decay * decay))
+        return moved + tuple(decay * bias for bias in nominal[16:]), full @ covariance @ full.T + impulses
 
     def _correct(self, nominal, covariance, held, measurement):
         """Fuse one measurement: eqs. (273)-(275), the injection (282)-(283) and the reset (284)-(287).
@@ -1076,6 +1108,13 @@ class NavigationFilter:
         optimal gain and symmetric by construction (then symmetrised against round-off)."""
         residual, jacobian, noise = measurement.linearised(NominalState.from_values(nominal),
                                                            held.angular_rate, self.parameters)
+        if self._dvl_bias:          # h + b_dvl for the DVL, nothing of it in the others
+            on_bias = np.zeros((len(residual), 3))
+            if isinstance(measurement, DvlVelocity):
+                on_bias = np.eye(3)
+                residual = residual - np.array(nominal[16:19])
+                noise = noise - np.eye(3) * self.parameters.dvl_bias_std ** 2
+            jacobian = np.hstack([jacobian, on_bias])
         covariance_h = covariance @ jacobian.T
         innovation_covariance = jacobian @ covariance_h + noise
         if len(residual) == 1:                                      # the depth: S is a number
@@ -1087,7 +1126,7 @@ class NavigationFilter:
             except np.linalg.LinAlgError:
                 raise NavigationInputError(f"{type(measurement).__name__}.covariance", measurement,
                                            "the innovation's covariance H P H^T + V is singular") from None
-            gain_t, weighted_residual = solved[:, :ERROR_STATE_SIZE], solved[:, ERROR_STATE_SIZE]
+            gain_t, weighted_residual = solved[:, :self._size], solved[:, self._size]
         correction = weighted_residual @ covariance_h.T             # K y = P H^T S^-1 y
         covariance = covariance - covariance_h @ gain_t             # P - K S K^T = P - P H^T S^-1 H P
         reset = _IDENTITY_3 - 0.5 * _skew(correction[ATTITUDE])
@@ -1095,6 +1134,10 @@ class NavigationFilter:
         covariance[:, ATTITUDE] = covariance[:, ATTITUDE] @ reset.T
         covariance = 0.5 * (covariance + covariance.T)
         innovation = Innovation(residual, innovation_covariance, float(residual @ weighted_residual))
+        if self._dvl_bias:
+            return (injected(nominal[:16], correction[:ERROR_STATE_SIZE])
+                    + tuple(bias + step for bias, step in zip(nominal[16:], correction[ERROR_STATE_SIZE:].tolist())),
+                    covariance, innovation)
         return injected(nominal, correction), covariance, innovation
 
     # -- outputs ------------------------------------------------------------------------------
@@ -1136,6 +1179,7 @@ class NavigationFilter:
             For a stamp before `oldest_stamp_ns`.
         """
         stamp, nominal, covariance, held = self._state_at(stamp_ns)
+        covariance = covariance[:ERROR_STATE_SIZE, :ERROR_STATE_SIZE]      # the DVL's bias, if any, marginalised
         state = NominalState.from_values(nominal)
         rotation = state.rotation()
         angles = euler_from_quaternion(state.attitude)
@@ -1170,6 +1214,7 @@ class NavigationFilter:
             Chi-square with 15 degrees of freedom for a consistent filter.
         """
         _, nominal, covariance, _ = self._state_at(stamp_ns)
+        covariance = covariance[:ERROR_STATE_SIZE, :ERROR_STATE_SIZE]
         error = error_state(NominalState.from_values(nominal), truth)
         return float(error @ np.linalg.solve(covariance, error))
 

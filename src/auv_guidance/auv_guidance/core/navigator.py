@@ -116,7 +116,7 @@ def read_navigation(section: Section, gravity):
     >>> values = {"enabled": True, "imu_rate_hz": 100.0, "gyro_noise_density_degps_per_sqrt_hz": 0.01,
     ...           "accelerometer_noise_density_ug_per_sqrt_hz": 100.0, "gyro_bias_random_walk_degph_per_sqrt_h": 1.0,
     ...           "accelerometer_bias_random_walk_ug_per_sqrt_s": 1.0, "dvl_mounting_position_m": [-1.0, 0.0, -0.2],
-    ...           "imu_sample": "point",
+    ...           "imu_sample": "point", "dvl_bias_std_mps": 0.0, "dvl_bias_time_constant_s": 300.0,
     ...           "dvl_mounting_rpy_deg": [0.0, 0.0, 0.0], "depth_sensor_position_m": [0.0, 0.0, 0.0],
     ...           "fix_position_m": [0.0, 0.0, 0.0], "water_density_kgpm3": 1025.0,
     ...           "atmospheric_pressure_pa": 101325.0, "buffer_duration_s": 3.0, "initial_position_std_m": 0.5,
@@ -151,7 +151,8 @@ def read_navigation(section: Section, gravity):
         initial_attitude_std=tuple(math.radians(v) for v in section.vector("initial_attitude_std_deg")),
         initial_accelerometer_bias_std=section.number("initial_accelerometer_bias_std_ug") * ug,
         initial_gyro_bias_std=section.number("initial_gyro_bias_std_degph") * degph,
-        gravity=gravity, imu_sample=section.text("imu_sample"))
+        gravity=gravity, imu_sample=section.text("imu_sample"), dvl_bias_std=section.number("dvl_bias_std_mps"),
+        dvl_bias_time_constant_s=section.number("dvl_bias_time_constant_s"))
     setup = NavigationSetup(enabled=section.flag("enabled"), filter=filter_parameters,
                             initial_position_std=section.number("initial_position_std_m"),
                             seed=section.integer("seed"))

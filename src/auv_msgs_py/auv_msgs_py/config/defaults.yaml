@@ -159,6 +159,8 @@
       enabled: false
       imu_rate_hz: 80.0
       imu_sample: point
+      dvl_bias_std_mps: 0.0
+      dvl_bias_time_constant_s: 300.0
       gyro_noise_density_degps_per_sqrt_hz: 0.007
       accelerometer_noise_density_ug_per_sqrt_hz: 2000.0
       gyro_bias_random_walk_degph_per_sqrt_h: 49.0

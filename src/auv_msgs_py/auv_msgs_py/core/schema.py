@@ -289,6 +289,12 @@ PARAMETERS = {
         "auv_guidance/core/navigator.py) instead of sensors.odometry; needs sensors.imu on (plain loop only)"),
     "navigation.imu_rate_hz": _number("navigation: the IMU's sample rate the filter expects (one sample's noise "
                                       "spreads over its period)", "Hz", 1e-3, 1e5),
+    "navigation.dvl_bias_std_mps": _number(
+        "navigation: the DVL's velocity bias the filter carries in its state, stationary std per axis of dvl_link "
+        "(a first-order Gauss-Markov process; 0: not modelled, the DVL's errors taken as white; above 0 the DVL's "
+        "reported covariance is taken to hold the bias's variance too, as sensors.dvl's does)", "m/s", 0.0, 10.0),
+    "navigation.dvl_bias_time_constant_s": _number("navigation: time constant of the DVL's bias the filter carries",
+                                                   "s", 0.1, 1e6),
     "navigation.imu_sample": Declared(
         "text", "navigation: what the filter takes an IMU sample for: point, the value at its stamp, held until "
         "the next sample; mean, the mean over the period ending at its stamp, applied over that period (an "

@@ -187,6 +187,8 @@
       enabled: false                   # true: fly on the filter's estimate (auv_guidance/core/navigator.py), not sensors.odometry
       imu_rate_hz: 80.0                # what the filter assumes of the sensors above (their datasheets)
       imu_sample: point             # point: held until the next sample; mean: over the period ending at its stamp
+      dvl_bias_std_mps: 0.0         # 0: the DVL's errors taken as white; sensors.dvl's bias: 0.001
+      dvl_bias_time_constant_s: 300.0
       gyro_noise_density_degps_per_sqrt_hz: 0.007
       # The datasheet's 120, and what an 80 Hz IMU's point samples leave out (the thrust's steps at the sample
       # boundaries): with 120 the filter's NEES is ~13x chi-square's 9 even with a noise-free IMU. On the means

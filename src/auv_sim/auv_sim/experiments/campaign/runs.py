@@ -129,6 +129,9 @@ def run_id(preset, overrides):
         sensors["imu"].pop("output")
     if parameters.get("navigation", {}).get("imu_sample") == "point":
         parameters["navigation"].pop("imu_sample")
+    if parameters.get("navigation", {}).get("dvl_bias_std_mps") == 0.0:      # a filter without the DVL's bias
+        for key in ("dvl_bias_std_mps", "dvl_bias_time_constant_s"):
+            parameters["navigation"].pop(key)
     # No schedule is the run as it was before schedules were declared: the same id, so that older
     # campaigns resume (a schedule, when there is one, is hashed with the rest).
     if not parameters.get("simulation", {}).get("parameter_schedule", True):
