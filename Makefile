@@ -25,6 +25,9 @@ $(STAMP): pyproject.toml $(LOCK)
 	@$(if $(CONSTRAINTS),echo "Installing the locked environment ($(LOCK), Python $(LOCK_PYTHON))",\
 	    echo "Installing without the lock: Python $(PYTHON_VERSION), the lock is for $(LOCK_PYTHON)$(if $(LOCK),, (LOCK= given))")
 	$(BIN)/pip install --quiet $(CONSTRAINTS) -e '.[test,docs]'
+	@# The fast-path RK4's machine code (auv_msgs_py.core.compiled_rk4), compiled once into numba's cache
+	@# (its __pycache__, gitignored), so that the first runs and the tests' processes load it, not compile it.
+	$(BIN)/python -c 'import auv_msgs_py.core.compiled_rk4'
 	touch $@
 
 # The ROS 2 command line and launch (`ros2`, `ros2 launch`; not on PyPI) into .venv from their sources,

@@ -14,9 +14,11 @@ ROSDEP_KEYS = {"numpy": "python3-numpy", "yaml": "python3-yaml", "scipy": "pytho
                "matplotlib": "python3-matplotlib", "osqp": "python3-osqp-pip", "daqp": "python3-daqp-pip",
                "mcap": "python3-mcap-pip", "foxglove": "python3-foxglove-sdk-pip", "pyarrow": "python3-pyarrow",
                "dask": "python3-dask-pip", "websockets": "python3-websockets"}
-# Imported only by benchmarks, never by the nodes or the commands' runs: cvxpy by `auv-sil bench` for its
-# baseline, which says so where it is absent (the bench extra).
-OPTIONAL = {"cvxpy"}
+# Imported only where installed, the code doing without it: cvxpy by `auv-sil bench` for its baseline, which
+# says so where it is absent (the bench extra); numba for the fast-path RK4's machine code (auv_msgs_py.core.
+# compiled_rk4; pip install brings it), the same bits in Python without it. rosdep's python3-numba key resolves
+# on no Ubuntu release that Jazzy is built for, so a package.xml naming it would stop `rosdep install`.
+OPTIONAL = {"cvxpy", "numba"}
 
 
 def imported_packages(package):

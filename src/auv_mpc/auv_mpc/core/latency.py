@@ -60,9 +60,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auv_msgs_py.core.compiled_integration import COMPILED
 from auv_msgs_py.core.frames import rotation_zyx, wrap_angle
 from auv_msgs_py.core.params import ConfigError, Section
-from auv_msgs_py.core.vehicle import Vehicle, integrate_sample
+from auv_msgs_py.core.vehicle import Vehicle, integrate_sample, integrate_samples
 
 
 @dataclass(frozen=True)
@@ -144,6 +145,8 @@ class StatePredictor:
         self._inputs = {}               # stamp -> tau applied over [stamp, stamp + 1), oldest first
         self._measurement = None        # (stamp, eta, nu) of the last accepted measurement
         self.counts = {"out_of_order": 0, "too_old": 0, "unpredicted": 0}
+        if vehicle.fast_path:
+            COMPILED.prepare()      # the RK4's machine code loaded now, not in the first prediction
 
     def applied(self, stamp, tau):
         """Record the input applied over the sample [stamp, stamp + 1); keep the newest
@@ -244,14 +247,20 @@ class StatePredictor:
         if measured_at == now:
             return eta, nu, 0
         disturbance = np.asarray(disturbance, dtype=float)
-        current = None if current_ned is None else np.asarray(current_ned, dtype=float)
+        forces = [self._inputs[stamp] + disturbance for stamp in range(measured_at, now)]
         state = np.concatenate([eta, nu])
-        for stamp in range(measured_at, now):
-            state = self.advance(state, self._inputs[stamp] + disturbance, current)
+        h = self.sample_time / self.substeps
+        if current_ned is None:     # the plant's integrator, sample after sample (in one call of machine code)
+            state = integrate_samples(self.vehicle, state, forces, h, self.substeps)
+        else:
+            current = np.asarray(current_ned, dtype=float)
+            for force in forces:
+                state = self.advance_in_current(state, force, current)
         return state[:6], state[6:], now - measured_at
 
-    def advance(self, state, force, current=None):
-        """One sample of the model: `substeps` RK4 steps under `force` held (zero-order hold).
+    def advance_in_current(self, state, force, current):
+        """One sample of the model in a current: `substeps` RK4 steps under `force` held (zero-order
+        hold) on the velocity relative to the water, as the plant integrates it.
 
         Parameters
         ----------
@@ -259,7 +268,7 @@ class StatePredictor:
             [eta; nu]: NED position [m], ZYX angles [rad], body velocity over ground FRD [m/s, rad/s].
         force : ndarray, shape (6,)
             The generalised force held over the sample, input plus d_hat, FRD [N, N m].
-        current : ndarray, shape (3,), optional
+        current : ndarray, shape (3,)
             v_c, NED [m/s]: the dynamics on nu_r = nu - [R^T v_c; 0], eta' = J(eta) nu_r + [v_c; 0].
 
         Returns
@@ -270,15 +279,13 @@ class StatePredictor:
             non-finite state, never raising mid-run).
         """
         state = np.array(state, dtype=float)
-        if current is not None:
-            state[6:9] -= rotation_zyx(*state[3:6]).T @ current
+        state[6:9] -= rotation_zyx(*state[3:6]).T @ current
         h = self.sample_time / self.substeps
         state = integrate_sample(self.vehicle, state, force, h, self.substeps)   # the plant's integrator
         if not np.all(np.isfinite(state)):
             return np.full(12, np.nan)
-        if current is not None:
-            state[:3] += current * self.sample_time
-            state[6:9] += rotation_zyx(*state[3:6]).T @ current
+        state[:3] += current * self.sample_time
+        state[6:9] += rotation_zyx(*state[3:6]).T @ current
         state[3] = wrap_angle(state[3])
         state[5] = wrap_angle(state[5])
         return state

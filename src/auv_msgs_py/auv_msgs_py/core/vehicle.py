@@ -36,7 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from auv_msgs_py.core.actuators import ThrusterLayout
-from auv_msgs_py.core.frames import kinematics
+from auv_msgs_py.core.compiled_integration import COMPILED, integrate_compiled, integrate_samples_compiled
+from auv_msgs_py.core.frames import kinematics, wrap_angle
 from auv_msgs_py.core.params import ImplausibleParameters, Section, package_config
 from auv_msgs_py.core.schema import ADDED_MASS_KEYS, DAMPING_KEYS
 
@@ -253,6 +254,9 @@ class Vehicle:
         For a `fast_path` vehicle, the plant's scalar hot path
         state_derivative(phi, theta, psi, u, v, w, p, q, r, force) -> [eta_dot; nu_dot], a list of 12
         floats; None otherwise (the general path: `kinematics` and `acceleration`).
+    fast_path_coefficients : ndarray, shape (36,) or None
+        For a `fast_path` vehicle, `symmetric_coefficients`: the numbers `state_derivative` binds, which
+        the machine code of `integrate_sample` (compiled_rk4) reads; None otherwise.
 
     Raises
     ------
@@ -351,6 +355,7 @@ class Vehicle:
         self.symmetric = not (np.any(self.mass[~_SYMMETRIC_PATTERN]) or np.any(self.mass_inv[~_SYMMETRIC_PATTERN]))
         self.fast_path = self.symmetric and not self._has_linear_damping
         self.state_derivative = _symmetric_derivative(self) if self.fast_path else None
+        self.fast_path_coefficients = np.array(symmetric_coefficients(self)) if self.fast_path else None
 
     def coriolis(self, nu):
         """C(nu) = C_RB(nu) + C_A(nu) of the paper's eq. (2), skew-symmetric (Fossen 2021, Ch. 3 and 6).
@@ -534,16 +539,46 @@ class Vehicle:
         return -self._net_weight * eta[2] - third_row @ self._restoring_moment_arm
 
 
-def _symmetric_derivative(vehicle):
-    """`Vehicle.state_derivative` of a symmetric vehicle, its constants bound as closure cells."""
+def symmetric_coefficients(vehicle):
+    """The numbers `Vehicle.state_derivative` of a symmetric vehicle is written with, in its order:
+    what the Python closure binds and what the compiled RK4 (`compiled_rk4.integrate`) reads.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        A `symmetric` vehicle (the pattern below is all of its M and M^-1).
+
+    Returns
+    -------
+    tuple of 36 float
+        M's entries on the symmetric pattern (M[0,0], M[1,1], M[1,5], M[2,2], M[2,4], M[3,3], M[4,2],
+        M[4,4], M[5,1], M[5,5]) [kg, kg m, kg m^2], then M^-1's on the same pattern; the quadratic damping
+        derivatives with their sign flipped, -(Xuu, Yvv, Zww, Kpp, Mqq, Nrr) and -(Yrr, Zqq, Mww, Nvv);
+        W - B [N] and W r_g - B r_b (FRD [N m]); then 1.0 or 0.0 for `heave_sin_phi` and `roll_damping_q`.
+
+    Examples
+    --------
+    >>> from auv_msgs_py.core.params import load_parameter_file
+    >>> params = VehicleParameters.from_section(Section(load_parameter_file(vehicle_file())["vehicle"], "vehicle"))
+    >>> coefficients = symmetric_coefficients(Vehicle(params))
+    >>> len(coefficients), coefficients[30] == params.weight - params.buoyancy, coefficients[34:]
+    (36, True, (0.0, 0.0))
+    """
+    pattern = list(zip(*np.nonzero(_SYMMETRIC_PATTERN)))
     m, mi = vehicle.mass.tolist(), vehicle.mass_inv.tolist()
-    m00, m11, m15, m22, m24, m33, m42, m44, m51, m55 = (m[i][j] for i, j in zip(*np.nonzero(_SYMMETRIC_PATTERN)))
-    i00, i11, i15, i22, i24, i33, i42, i44, i51, i55 = (mi[i][j] for i, j in zip(*np.nonzero(_SYMMETRIC_PATTERN)))
-    du, dv, dw, dp, dq, dr = vehicle._damping_diag.tolist()
-    yrr, zqq, mww, nvv = vehicle._damping_cross.tolist()
-    wb, (xa, ya, za) = vehicle._net_weight, vehicle._restoring_moment_arm.tolist()
+    return (*(m[i][j] for i, j in pattern), *(mi[i][j] for i, j in pattern), *vehicle._damping_diag.tolist(),
+            *vehicle._damping_cross.tolist(), vehicle._net_weight, *vehicle._restoring_moment_arm.tolist(),
+            float(vehicle.heave_sin_phi), float(vehicle.roll_damping_q))
+
+
+def _symmetric_derivative(vehicle):
+    """`Vehicle.state_derivative` of a symmetric vehicle, its constants (symmetric_coefficients) bound as
+    closure cells."""
+    (m00, m11, m15, m22, m24, m33, m42, m44, m51, m55, i00, i11, i15, i22, i24, i33, i42, i44, i51, i55,
+     du, dv, dw, dp, dq, dr, yrr, zqq, mww, nvv, wb, xa, ya, za,
+     heave_flag, roll_flag) = symmetric_coefficients(vehicle)
     cos, sin = math.cos, math.sin
-    heave_sin_phi, roll_damping_q = vehicle.heave_sin_phi, vehicle.roll_damping_q
+    heave_sin_phi, roll_damping_q = heave_flag != 0.0, roll_flag != 0.0
 
     def state_derivative(phi, theta, psi, u, v, w, p, q, r, force):
         """[eta_dot; nu_dot] = [J(eta) nu; M^-1 (force - chi(eta, nu))] (Fossen's model, DESIGN 4).
@@ -606,8 +641,11 @@ def integrate_sample(vehicle, state, force, h, substeps, trace=None):
     (auv_mpc.core.latency), so that the model predicts exactly as the plant integrates. A `fast_path`
     vehicle steps in scalar code (`Vehicle.state_derivative`; its stages skip the positions, on which the
     derivative does not depend), any other in the general matrix forms (`kinematics`,
-    `Vehicle.acceleration`), the same operations in the same order. A state that stops being finite is
-    returned as it is (NaN where a math function refused it): the caller says what that means.
+    `Vehicle.acceleration`), the same operations in the same order. The scalar code runs as machine code
+    where numba is installed (compiled_rk4, loaded as compiled_integration says), the same operations
+    again, so the same state bit for bit; a sample whose state it leaves non-finite is integrated again
+    in Python. A state that stops being finite is returned as it is (NaN where a math function refused
+    it): the caller says what that means.
 
     Parameters
     ----------
@@ -643,6 +681,11 @@ def integrate_sample(vehicle, state, force, h, substeps, trace=None):
     (True, True)
     """
     if vehicle.fast_path:
+        code = COMPILED.current()
+        if code is not None:
+            compiled = integrate_compiled(code, vehicle.fast_path_coefficients, state, force, h, substeps, trace)
+            if compiled is not None:
+                return compiled
         try:
             return _rk4_scalar(vehicle.state_derivative, state.tolist(), force.tolist(), h, substeps, trace)
         except (OverflowError, ValueError, ZeroDivisionError):   # math.cos(inf), cos(theta) = 0
@@ -661,6 +704,59 @@ def integrate_sample(vehicle, state, force, h, substeps, trace=None):
             state = state + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if trace is not None:
             trace.append((state, derivative(state)))
+    return state
+
+
+def integrate_samples(vehicle, state, forces, h, substeps):
+    """`integrate_sample` sample after sample, each under its own force held, phi and psi wrapped to
+    [-pi, pi) after each: a model's prediction over the inputs applied (auv_mpc.core.latency, in
+    still water).
+
+    A `fast_path` vehicle's samples run in one call of machine code where numba is installed
+    (compiled_rk4.integrate_samples, the same operations: the same state bit for bit).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The model.
+    state : ndarray, shape (12,)
+        [eta; nu] at the first sample's start: NED position [m], ZYX angles [rad], body velocity FRD
+        [m/s, rad/s].
+    forces : sequence of ndarray, shape (6,) each
+        The generalised force held over each sample, FRD [N, N m]; at least one.
+    h : float
+        The RK4 step [s].
+    substeps : int
+        RK4 steps per sample.
+
+    Returns
+    -------
+    ndarray, shape (12,)
+        The state after the last sample, phi and psi wrapped; all NaN when a sample's state is not
+        finite.
+
+    Examples
+    --------
+    Two samples of the Naminow-D pushed ahead by 100 N are one sample and then another:
+
+    >>> from auv_msgs_py.core.params import load_parameter_file
+    >>> params = VehicleParameters.from_section(Section(load_parameter_file(vehicle_file())["vehicle"], "vehicle"))
+    >>> vehicle, push = Vehicle(params), np.array([100.0, 0, 0, 0, 0, 0])
+    >>> one = integrate_samples(vehicle, np.zeros(12), [push], 0.0125, 8)
+    >>> bool(np.array_equal(integrate_samples(vehicle, np.zeros(12), [push, push], 0.0125, 8),
+    ...                     integrate_samples(vehicle, one, [push], 0.0125, 8)))
+    True
+    """
+    code = COMPILED.current() if vehicle.fast_path else None
+    if code is not None:
+        compiled = integrate_samples_compiled(code, vehicle.fast_path_coefficients, state, forces, h, substeps)
+        return np.full(12, np.nan) if compiled is None else compiled
+    for force in forces:
+        state = integrate_sample(vehicle, state, force, h, substeps)
+        if not np.all(np.isfinite(state)):
+            return np.full(12, np.nan)
+        state[3] = wrap_angle(state[3])
+        state[5] = wrap_angle(state[5])
     return state
 
 

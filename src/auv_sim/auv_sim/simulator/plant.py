@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auv_msgs_py.core.compiled_integration import COMPILED
 from auv_msgs_py.core.frames import launch_eta, rotation_zyx, wrap_angle
 from auv_msgs_py.core.params import ConfigError, Section
 from auv_msgs_py.core.vehicle import Vehicle, integrate_sample
@@ -84,6 +85,8 @@ class Plant:
         self._step_count = 0
         self.record_substeps = record_substeps
         self.substep_states = None
+        if vehicle.fast_path:
+            COMPILED.prepare()      # the RK4's machine code loaded now, not in the first sample
 
     def saturate(self, tau):
         """The input the actuators can deliver: each axis clipped to the bound.
