@@ -45,6 +45,7 @@ from sensor_msgs.msg import TimeReference
 
 from auv_mpc.core.controller import build_controller, read_controller, retuned
 from auv_msgs_py.core.clock import sample_ns
+from auv_msgs_py.core.compiled_integration import COMPILED
 from auv_msgs_py.core.params import ConfigError, Section, SilParameters, flatten
 from auv_msgs_py.core.tuning import SCHEDULE, read_schedule
 from auv_msgs_py.ros.conversions import REFERENCE_KEY, REFERENCE_STAMP_KEY, BadMessage, reference_text
@@ -76,6 +77,7 @@ class MpcNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mpc", **kwargs)
+        COMPILED.defer()    # the RK4's machine code loads in the background at the first sample, not stalling it
         declared = declare_sections(self, SECTIONS, extra=(ODOMETRY_DELAY_PARAMETER, NAVIGATION_PARAMETER, SCHEDULE))
         root = Section(declared)
         odometry_delay = root.section("sensors").section("odometry").integer("delay_samples")   # the observer's -1

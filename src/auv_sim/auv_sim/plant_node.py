@@ -54,6 +54,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import FluidPressure, Imu
 
 from auv_msgs_py.core.clock import sample_ns
+from auv_msgs_py.core.compiled_integration import COMPILED
 from auv_msgs_py.core.frames import as_measured
 from auv_msgs_py.core.params import Section, SilParameters
 from auv_msgs_py.ros.conversions import BadMessage
@@ -115,6 +116,7 @@ class PlantNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("plant", **kwargs)
+        COMPILED.defer()    # the RK4's machine code loads in the background at the first sample, not stalling it
         root = Section(declare_sections(self, SECTIONS, extra=(T_MAX_PARAMETER,)))
         config = read_plant_config(root)
         self._sil = SilParameters.from_section(root.section("sil"))
