@@ -1,6 +1,6 @@
 """`auv-sil bench`: every benchmark of this package in turn over the paper run, and the tables it prints.
 
-The run's states (seed 1, in order) drive the MPC, observer, guidance and retune benchmarks; the
+The run's states (seed 1, in order) drive the MPC, observer, latency, guidance and retune benchmarks; the
 step's scaling with N and Nu takes every fourth. The mission runs and the floor each take their own
 ROS domain, counting up from the one given. cvxpy, the MPC's baseline, is optional (the `bench`
 extra): without it the baseline is left out and the bench says so.
@@ -16,10 +16,11 @@ import numpy as np
 
 from auv_msgs_py.core.vehicle import Vehicle
 from auv_sim.experiments.benchmarks.graph_floor import pubsub_floor, pubsub_floor_processes
+from auv_sim.experiments.benchmarks.latency_cost import latency_cost
 from auv_sim.experiments.benchmarks.mpc_step import cvxpy_baseline, horizon_scaling, mpc_steps, qp_assembly
 from auv_sim.experiments.benchmarks.observer_and_guidance import guidance_cost, observer_cost
 from auv_sim.experiments.benchmarks.plant import plant_step
-from auv_sim.experiments.benchmarks.real_time import MISSION_MODES, mission_speed
+from auv_sim.experiments.benchmarks.real_time import MISSION_MODES, integration_speed, mission_speed
 from auv_sim.experiments.benchmarks.retune import retune_cost
 from auv_sim.sil.provenance import environment
 from auv_sim.sil.scenario import load_scenario
@@ -41,6 +42,8 @@ def run_benchmarks(domain_id=90, report=print):
     results["qp_assembly"] = qp_assembly(vehicle, scenario.mpc, states)
     results["mpc_nominal"], _ = mpc_steps(vehicle, replace(scenario.mpc, d_bar=np.zeros(6)), states)
     results["observer_cost"] = observer_cost(scenario, states)
+    report("latency-aware control at 0-3 samples of age, its prediction in machine code and in Python")
+    results["latency_cost"] = latency_cost(scenario, states)
     results["guidance_cost"] = guidance_cost(scenario, states)
     results["retune_cost"] = retune_cost(scenario, states)
     if importlib.util.find_spec("cvxpy") is None:
@@ -58,6 +61,8 @@ def run_benchmarks(domain_id=90, report=print):
     report("the paper mission: plain loop and graph on one executor (OSQP, DAQP), graph as processes")
     results["mission"] = {f"{mode}, {solver}": mission_speed(mode, solver, domain_id + i)
                           for i, (mode, solver) in enumerate(MISSION_MODES)}
+    report("the plain loop on DAQP, its RK4 as shipped and in Python, alternated")
+    results["plain_loop_integration"] = integration_speed(domain_id)
     report("the floor: an empty 3-hop round trip on the events executor, in one process and across three")
     results["pubsub_floor"] = pubsub_floor(domain_id + len(MISSION_MODES))
     results["pubsub_floor_processes"] = pubsub_floor_processes(domain_id + len(MISSION_MODES) + 1)
@@ -108,9 +113,22 @@ def format_results(results):
     for (n, a), (nu, b) in zip(results["scaling_horizon"].items(), results["scaling_control_horizon"].items()):
         lines.append(f"| {n} | {a['p50_ms']:.3f} | {a['p99_ms']:.3f} | "
                      f"| {nu} | {b['p50_ms']:.3f} | {b['p99_ms']:.3f} |")
+    latency = results["latency_cost"]
+    loaded = "loaded" if latency["compiled"] else "absent"
+    lines += ["", f"Latency-aware control (DAQP minimax, timed whole, alternated; the plain step "
+              f"{latency['plain']['p50_ms']:.3f} ms at p50; machine code {loaded}):", "",
+              "| RK4 | age [samples] | step p50 [ms] | step / plain | prediction p50 [ms] "
+              "| prediction / plain step |", "|---|---|---|---|---|---|"]
+    for name, row in latency.items():
+        if name not in ("plain", "compiled"):
+            integration, age = name.split(", age ")
+            lines.append(f"| {integration} | {age} | {row['p50_ms']:.3f} | {row['p50_ratio']:.3f} | "
+                         f"{row['predict_p50_ms']:.4f} | {row['predict_share']:.3f} |")
     plant = results["plant_step"]
     lines += ["", f"Plant step: {plant['per_sample_us']:.0f} us per 0.1 s sample, {plant['cpu_per_sample_us']:.0f} us "
-              f"CPU ({plant['substeps']} RK4 substeps)", "",
+              f"CPU ({plant['substeps']} RK4 substeps; machine code {'loaded' if plant['compiled'] else 'absent'}); in "
+              f"Python {plant['python_per_sample_us']:.0f} us, {plant['python_cpu_per_sample_us']:.0f} us CPU: "
+              f"Python / shipped {plant['python_over_shipped']:.2f} (alternated blocks)", "",
               "| paper mission | real-time factor (wall) | of which start-up [s] | the loop from its first step "
               "| sim s per CPU s | peak RSS of the run's process [MiB] |", "|---|---|---|---|---|---|"]
     for mode, row in results["mission"].items():
@@ -118,6 +136,11 @@ def format_results(results):
         loop = "" if row["loop_real_time_factor"] is None else f"{row['loop_real_time_factor']:.1f}x"
         lines.append(f"| {mode} | {row['real_time_factor']:.1f}x | {row['start_up_s']:.2f} | {loop} | {per_cpu} | "
                      f"{row['peak_rss_mib']:.0f} |")
+    shipped, python = results["plain_loop_integration"]["shipped"], results["plain_loop_integration"]["python"]
+    lines += ["", "Plain loop on DAQP, real-time factor, median (range) of alternated runs: RK4 as shipped "
+              f"{shipped['median']:.1f}x ({shipped['low']:.1f}-{shipped['high']:.1f}), in Python "
+              f"{python['median']:.1f}x ({python['low']:.1f}-{python['high']:.1f}): shipped / Python "
+              f"{results['plain_loop_integration']['shipped_over_python']:.2f}"]
     for key, where in (("pubsub_floor", "on one EventsExecutor"), ("pubsub_floor_processes",
                                                                    "in three processes (one hop each)")):
         floor = results[key]
