@@ -185,6 +185,7 @@ RUNS = {
 }
 
 
+@pytest.mark.validation      # 14 CPU s of whole runs: `make test`, not `make check` (the samples above are)
 @pytest.mark.parametrize("run", sorted(RUNS))
 def test_a_run_flies_the_same_bits_compiled_or_in_python(run):
     preset, overrides = RUNS[run]
