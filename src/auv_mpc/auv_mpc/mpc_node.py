@@ -52,6 +52,7 @@ from sensor_msgs.msg import JointState, TimeReference
 
 from auv_mpc.core.controller import build_controller, read_controller, retuned
 from auv_msgs_py.core.clock import sample_ns
+from auv_msgs_py.core.compiled_integration import COMPILED
 from auv_msgs_py.core.params import ConfigError, Section, SilParameters, flatten
 from auv_msgs_py.core.tuning import SCHEDULE, read_schedule
 from auv_msgs_py.ros.conversions import (
@@ -90,6 +91,7 @@ class MpcNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mpc", **kwargs)
+        COMPILED.defer()    # the RK4's machine code loads in the background at the first sample, not stalling it
         declared = declare_sections(self, SECTIONS, extra=(ODOMETRY_DELAY_PARAMETER, NAVIGATION_PARAMETER, SCHEDULE))
         root = Section(declared)
         odometry_delay = root.section("sensors").section("odometry").integer("delay_samples")   # the observer's -1
