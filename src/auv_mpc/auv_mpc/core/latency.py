@@ -178,8 +178,8 @@ class StatePredictor:
     def _reachable(self, measured_at, now):
         """Whether a measurement taken at `measured_at` can be predicted to `now`: not older than
         the buffer, and every input over [measured_at, now) held."""
-        return now - measured_at <= self.max_age_samples and all(
-            stamp in self._inputs for stamp in range(measured_at, now))
+        return now - measured_at <= self.max_age_samples and all(map(self._inputs.__contains__,
+                                                                     range(measured_at, now)))
 
     def admit(self, eta, nu, measured_at, now):
         """Take the measurement handed over at sample `now`, taken at `measured_at`.
@@ -246,8 +246,11 @@ class StatePredictor:
         measured_at, eta, nu = self._measurement
         if measured_at == now:
             return eta, nu, 0
+        # One (samples, 6) array of input + d_hat per sample, each row's sum taken as numpy adds two arrays.
         disturbance = np.asarray(disturbance, dtype=float)
-        forces = [self._inputs[stamp] + disturbance for stamp in range(measured_at, now)]
+        forces = np.empty((now - measured_at, 6))
+        for row, stamp in enumerate(range(measured_at, now)):
+            np.add(self._inputs[stamp], disturbance, out=forces[row])
         state = np.concatenate([eta, nu])
         h = self.sample_time / self.substeps
         if current_ned is None:     # the plant's integrator, sample after sample (in one call of machine code)

@@ -144,9 +144,16 @@ def integrate_samples_compiled(code, coefficients, state, forces, h, substeps):
     ndarray, shape (12,) or None
     """
     out = np.empty(12)
-    finite = code.integrate_samples(np.ascontiguousarray(state, dtype=float), np.ascontiguousarray(forces, dtype=float),
-                                    float(h), int(substeps), coefficients, out)
+    finite = code.integrate_samples(_float_array(state), _float_array(forces), float(h), int(substeps), coefficients,
+                                    out)
     return out if finite else None
+
+
+def _float_array(values):
+    """`values` as a C-contiguous float64 ndarray, itself when it already is one (the common case: no copy)."""
+    if isinstance(values, np.ndarray) and values.dtype == np.float64 and values.flags.c_contiguous:
+        return values
+    return np.ascontiguousarray(values, dtype=float)
 
 
 COMPILED = CompiledIntegration()
