@@ -165,7 +165,9 @@ def outcome(call):
 
 
 # Cross-field rules an in-range value can meet alone: the switch and what it says it needs.
-NEEDS_ANOTHER = {"navigation.enabled": "navigation.enabled: true needs sensors.imu.enabled: true"}
+NEEDS_ANOTHER = {"navigation.enabled": "navigation.enabled: true needs sensors.imu.enabled: true",
+                 # faults per thruster, on the presets' box vehicle
+                 "plant.actuators.thruster_loss_max": "no thrusters", "plant.actuators.failed_thruster": "no thrusters"}
 
 
 @SETTINGS
@@ -214,4 +216,5 @@ def test_the_declared_range_is_closed_in_every_check(tmp_path, name):
     entry = PARAMETERS[name]
     for value in (entry.low, entry.high):
         message = outcome(lambda value=value: load_scenario(str(preset_file(tmp_path, name, value))))
-        assert message is None or ("expected" not in message and "M = M_RB + M_A" in message), (value, message)
+        assert message is None or ("expected" not in message and "M = M_RB + M_A" in message) or (
+            name in NEEDS_ANOTHER and NEEDS_ANOTHER[name] in message), (value, message)
