@@ -115,7 +115,7 @@ def integrate_compiled(code, coefficients, state, force, h, substeps, trace):
     ndarray, shape (12,) or None
     """
     out = np.empty(12)
-    state, force = np.ascontiguousarray(state, dtype=float), np.ascontiguousarray(force, dtype=float)
+    state, force = _float_array(state), _float_array(force)      # read only: no copy where none is needed
     if trace is None:
         finite = code.integrate(state, force, float(h), int(substeps), coefficients, out, _NO_TRACE, _NO_TRACE)
     else:
