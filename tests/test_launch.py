@@ -156,14 +156,14 @@ def ros2_lifecycle(workspace, domain_id, *arguments):
 def bring_up(workspace, domain_id, status):
     """What a user does with an unconfigured graph: looks at its nodes' states, sees nothing fly, configures
     and activates each with `ros2 lifecycle set`; what they saw (the transitions' outputs, in order)."""
-    seen = {"states": {name: ros2_lifecycle(workspace, domain_id, "get", f"/{name}") for name in NODES}}
+    seen = {"states": {name: ros2_lifecycle(workspace, domain_id, "get", f"/auv/{name}") for name in NODES}}
     status.spin(QUIET_S)
     seen["statuses heard"] = status.heard
-    seen["configure"] = [ros2_lifecycle(workspace, domain_id, "set", f"/{name}", "configure") for name in NODES]
-    seen["after configure"] = {name: ros2_lifecycle(workspace, domain_id, "get", f"/{name}") for name in NODES}
+    seen["configure"] = [ros2_lifecycle(workspace, domain_id, "set", f"/auv/{name}", "configure") for name in NODES]
+    seen["after configure"] = {name: ros2_lifecycle(workspace, domain_id, "get", f"/auv/{name}") for name in NODES}
     status.spin(QUIET_S)
     seen["statuses heard inactive"] = status.heard
-    seen["activate"] = [ros2_lifecycle(workspace, domain_id, "set", f"/{name}", "activate") for name in NODES]
+    seen["activate"] = [ros2_lifecycle(workspace, domain_id, "set", f"/auv/{name}", "activate") for name in NODES]
     return seen
 
 

@@ -146,7 +146,7 @@ def test_a_refused_parameter_fails_the_configure_naming_it(rig, named, capfd):
     assert rig.lifecycle.state("mpc") == "unconfigured"
     assert named in rig.mpc.configure_error and "Traceback" not in rig.mpc.configure_error
     logged = capfd.readouterr().err            # the node's log, as its console (and /rosout) has it
-    assert f"[mpc]: configure refused: {rig.mpc.configure_error}" in logged and "Traceback" not in logged
+    assert f"[auv.mpc]: configure refused: {rig.mpc.configure_error}" in logged and "Traceback" not in logged
     assert rig.driver.count_publishers(WRENCH_CMD) == 0 and rig.driver.count_subscribers(ODOM) == 0
     assert not rig.lifecycle.change("mpc", "configure")       # the same parameters, the same refusal
     assert rig.mpc.transition_exception is None

@@ -64,7 +64,7 @@ from auv_msgs_py.ros.markers import mission_markers
 from auv_msgs_py.ros.node_support import OK, Diagnostics, LiveTuning, ReaderGate, StampGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
 from auv_msgs_py.ros.qos import INPUT_QOS, LATCHED_QOS, TOOL_DEFAULT_QOS, WRITER_QOS
-from auv_msgs_py.ros.topics import MARKERS, MISSION_STATUS, ODOM, REFERENCE, WAYPOINTS
+from auv_msgs_py.ros.topics import MARKERS, MISSION_STATUS, ODOM, REFERENCE, WAYPOINTS, relative
 from auv_msgs_py.ros.wire import mission_status_data, read_odometry, reference_data
 
 SECTIONS = ("guidance",)
@@ -113,10 +113,11 @@ class GuidanceNode(ManagedNode):
             self._mission = progress.mission        # the configured one, or the replacement being flown
         self._guidance = build_guidance(setup, self._mission)
 
-        self._reference = self.create_lifecycle_publisher(PoseStamped, REFERENCE, WRITER_QOS[REFERENCE])
-        self._waypoints = self.create_lifecycle_publisher(Path, WAYPOINTS, WRITER_QOS[WAYPOINTS])
-        self._status = self.create_lifecycle_publisher(DiagnosticArray, MISSION_STATUS, WRITER_QOS[MISSION_STATUS])
-        self._markers = self.create_lifecycle_publisher(MarkerArray, MARKERS, WRITER_QOS[MARKERS])
+        self._reference = self.create_lifecycle_publisher(PoseStamped, relative(REFERENCE), WRITER_QOS[REFERENCE])
+        self._waypoints = self.create_lifecycle_publisher(Path, relative(WAYPOINTS), WRITER_QOS[WAYPOINTS])
+        self._status = self.create_lifecycle_publisher(DiagnosticArray, relative(MISSION_STATUS),
+                                                       WRITER_QOS[MISSION_STATUS])
+        self._markers = self.create_lifecycle_publisher(MarkerArray, relative(MARKERS), WRITER_QOS[MARKERS])
         self._first_pose = None         # the mission's first odometry (NED), where its first leg starts
         self._reached_at = []           # stamp at which each reached waypoint was reached
         self._law_state = None          # the newest sample's LawState (ilos, alos)
@@ -132,15 +133,17 @@ class GuidanceNode(ManagedNode):
         self._readers = ReaderGate(self, expected_readers)
         self._tuning = LiveTuning(self, tuning, self._diagnostics, tuning_file)
         # Raw: odometry comes as its CDR bytes and the reference goes as bytes (auv_msgs_py.ros.wire).
-        self.create_subscription(Odometry, ODOM, self.when_active(self._on_odometry), INPUT_QOS, raw=True)
+        self.create_subscription(Odometry, relative(ODOM), self.when_active(self._on_odometry), INPUT_QOS, raw=True)
         self._unpaired = collections.deque(maxlen=PAIRING_MEMORY)   # (reader, digest, wall time [s]) handled
-        self.create_subscription(Path, WAYPOINTS, self.when_active(lambda data: self._on_path_copy("latched", data)),
+        self.create_subscription(Path, relative(WAYPOINTS),
+                                 self.when_active(lambda data: self._on_path_copy("latched", data)),
                                  LATCHED_QOS, raw=True)
-        self.create_subscription(Path, WAYPOINTS, self.when_active(lambda data: self._on_path_copy("volatile", data)),
+        self.create_subscription(Path, relative(WAYPOINTS),
+                                 self.when_active(lambda data: self._on_path_copy("volatile", data)),
                                  TOOL_DEFAULT_QOS, raw=True)
         self._last = None               # (stamp, serialized reference) of the newest odometry
         self._second = None
-        self._stamps = StampGate(self, self._diagnostics, ODOM)
+        self._stamps = StampGate(self, self._diagnostics, self.topic_name(ODOM))
         if self._law_state is not None:
             self._stamps.latest = self._law_state.stamp_ns      # the sample the node before this one acted on
         # Sim time (ns) of the last mission replacement: a restarted node keeps the rate limit.
@@ -170,7 +173,7 @@ class GuidanceNode(ManagedNode):
         try:
             stamp, eta, _ = read_odometry(data)
         except BadMessage as error:
-            self._diagnostics.drop(ODOM, error, self.get_clock().now().nanoseconds)
+            self._diagnostics.drop(self.topic_name(ODOM), error, self.get_clock().now().nanoseconds)
             return
         if not self._stamps.admit(stamp):
             return
@@ -279,12 +282,12 @@ class GuidanceNode(ManagedNode):
             points = points_from_path(msg)
             mission = mission_from_points(points, source=WAYPOINTS)
         except (BadMessage, MissionError) as error:
-            self._diagnostics.drop(WAYPOINTS, error, now)
+            self._diagnostics.drop(self.topic_name(WAYPOINTS), error, now)
             return
         if points == [tuple(p) for p in self._mission.positions_enu()]:
             return                       # our own mission (or the same one again)
         if self._replaced_at is not None and now - self._replaced_at < MIN_REPLACEMENT_INTERVAL_NS:
-            self._diagnostics.drop(WAYPOINTS, BadMessage(
+            self._diagnostics.drop(self.topic_name(WAYPOINTS), BadMessage(
                 "poses", f"a replacement {(now - self._replaced_at) * 1e-9:.2f} s after the last one "
                 f"(at most one per {MIN_REPLACEMENT_INTERVAL_NS * 1e-9:g} s of sim time)", "rate limited"), now)
             return

@@ -81,6 +81,7 @@ from auv_msgs_py.ros.topics import (
     POSITION_FIX,
     PRESSURE,
     SENSOR_HANDOVER,
+    relative,
 )
 from auv_msgs_py.ros.wire import odometry_data
 
@@ -151,13 +152,15 @@ class NavigationNode(ManagedNode):
         self._published = None          # the sample boundary last published [samples]
         self._last_estimate = None      # its odometry, serialized
         self._refused = 0
-        self._odometry = self.create_lifecycle_publisher(Odometry, NAVIGATION_ODOM, WRITER_QOS[NAVIGATION_ODOM])
+        self._odometry = self.create_lifecycle_publisher(Odometry, relative(NAVIGATION_ODOM),
+                                                         WRITER_QOS[NAVIGATION_ODOM])
         self._diagnostics = Diagnostics(self)
         # The chain: every measurement of the plant's history, each sample's handover, the next sample to answer.
         inputs = CHAIN_INPUT_QOS if self._chain else INPUT_QOS
         for topic, kind in ((IMU, Imu), (DVL, TwistWithCovarianceStamped), (PRESSURE, FluidPressure),
                             (POSITION_FIX, PoseWithCovarianceStamped)):
-            self.create_subscription(kind, topic, lambda msg, topic=topic: self._on_measurement(topic, msg), inputs)
+            self.create_subscription(kind, relative(topic),
+                                     lambda msg, topic=topic: self._on_measurement(topic, msg), inputs)
         if self._chain:
             self._arrived = {}          # (topic, stamp [ns]) -> the core's inputs, until a handover takes them
             self._handovers = {}        # sample stamp [ns] -> [(topic, stamp [ns])], until answered
@@ -166,9 +169,10 @@ class NavigationNode(ManagedNode):
             self._checkpoint_file = setup.checkpoint_file or None
             if self._checkpoint_file and os.path.exists(self._checkpoint_file):
                 self._resume(read_checkpoint(self._checkpoint_file))
-            self._epoch = self.create_lifecycle_publisher(TimeReference, NAVIGATION_EPOCH,
+            self._epoch = self.create_lifecycle_publisher(TimeReference, relative(NAVIGATION_EPOCH),
                                                           WRITER_QOS[NAVIGATION_EPOCH])
-            self.create_subscription(DiagnosticArray, SENSOR_HANDOVER, self._on_handover, CHAIN_INPUT_QOS, raw=True)
+            self.create_subscription(DiagnosticArray, relative(SENSOR_HANDOVER),
+                                     self._on_handover, CHAIN_INPUT_QOS, raw=True)
         self.get_logger().info(f"navigation filter: IMU {1.0 / setup.filter.imu_period_s:g} Hz, buffer "
                                f"{setup.filter.buffer_duration_s:g} s; publishing {NAVIGATION_ODOM} "
                                + ("for every sample of the lockstep chain from the launch on" if self._chain
@@ -196,7 +200,7 @@ class NavigationNode(ManagedNode):
         try:
             inputs = filter_input(topic, msg)
         except BadMessage as error:
-            self._diagnostics.drop(topic, error)
+            self._diagnostics.drop(self.topic_name(topic), error)
             return
         if self._chain:
             self._arrived[(topic, inputs[-1].stamp_ns)] = inputs
@@ -217,7 +221,7 @@ class NavigationNode(ManagedNode):
         try:
             stamp, entries = read_handover(data)
         except BadMessage as error:
-            self._diagnostics.drop(SENSOR_HANDOVER, error)
+            self._diagnostics.drop(self.topic_name(SENSOR_HANDOVER), error)
             return
         if self._answered_with is not None and stamp == self._answered_with[0]:
             if not self.active:

@@ -81,6 +81,7 @@ from auv_msgs_py.ros.topics import (
     THRUST_APPLIED,
     THRUST_CMD,
     WRENCH_CMD,
+    relative,
 )
 from auv_msgs_py.ros.wire import (
     odometry_data,
@@ -137,9 +138,9 @@ class MpcNode(ManagedNode):
         self._mpc = build_controller(setup)
         self._thrusters = setup.vehicle.actuators     # None: the generalised-force box
         self._setpoints = (None if self._thrusters is None else
-                           self.create_lifecycle_publisher(JointState, THRUST_CMD, WRITER_QOS[THRUST_CMD]))
-        self._wrench = self.create_lifecycle_publisher(WrenchStamped, WRENCH_CMD, WRITER_QOS[WRENCH_CMD])
-        self._estimate = (self.create_lifecycle_publisher(WrenchStamped, DISTURBANCE_ESTIMATE,
+                           self.create_lifecycle_publisher(JointState, relative(THRUST_CMD), WRITER_QOS[THRUST_CMD]))
+        self._wrench = self.create_lifecycle_publisher(WrenchStamped, relative(WRENCH_CMD), WRITER_QOS[WRENCH_CMD])
+        self._estimate = (self.create_lifecycle_publisher(WrenchStamped, relative(DISTURBANCE_ESTIMATE),
                                                           WRITER_QOS[DISTURBANCE_ESTIMATE])
                           if choice.observer.enabled else None)
         self._sample_ns = sample_ns(1, setup.sample_time)
@@ -149,7 +150,7 @@ class MpcNode(ManagedNode):
         self._commanded = None          # (sample stamp [ns], the thrusts commanded over it [N]) of the last solve
         self._reported = None           # the stamp [ns] of the last sample whose report was taken
         if self._telemetry:
-            self.create_subscription(JointState, THRUST_APPLIED, self.when_active(self._on_thrust_report),
+            self.create_subscription(JointState, relative(THRUST_APPLIED), self.when_active(self._on_thrust_report),
                                      INPUT_QOS, raw=True)
         self._diagnostics = Diagnostics(self)
         # No sample is answered before every reader the launcher expects listens (auv_msgs_py.ros.qos).
@@ -160,18 +161,21 @@ class MpcNode(ManagedNode):
             self._estimates = {}            # the navigation's estimates by stamp [ns]: (eta, nu)
             self._epoch = None              # (sample, estimate stamp) [ns] of an epoch still to be planned
             self._planned = None            # (sample stamp [ns], its /auv/control/odom) last planned
-            self._control = self.create_lifecycle_publisher(Odometry, CONTROL_ODOM, WRITER_QOS[CONTROL_ODOM])
-            self.create_subscription(Odometry, NAVIGATION_ODOM, self.when_active(self._on_estimate), INPUT_QOS,
+            self._control = self.create_lifecycle_publisher(Odometry, relative(CONTROL_ODOM), WRITER_QOS[CONTROL_ODOM])
+            self.create_subscription(Odometry, relative(NAVIGATION_ODOM),
+                                     self.when_active(self._on_estimate), INPUT_QOS,
                                      raw=True)
-            self.create_subscription(TimeReference, NAVIGATION_EPOCH, self.when_active(self._on_epoch), INPUT_QOS)
+            self.create_subscription(TimeReference, relative(NAVIGATION_EPOCH),
+                                     self.when_active(self._on_epoch), INPUT_QOS)
         else:
-            self.create_subscription(Odometry, ODOM, self.when_active(self._on_odometry), INPUT_QOS, raw=True)
-        self.create_subscription(PoseStamped, REFERENCE, self.when_active(self._on_reference), INPUT_QOS, raw=True)
+            self.create_subscription(Odometry, relative(ODOM), self.when_active(self._on_odometry), INPUT_QOS, raw=True)
+        self.create_subscription(PoseStamped, relative(REFERENCE),
+                                 self.when_active(self._on_reference), INPUT_QOS, raw=True)
         self._state = None              # (stamp, eta, nu)
         self._reference = None          # (stamp, y_ref)
         self._solved = None             # (stamp, serialized wrench, serialized setpoints or None) of the last solve
         self._refused = 0
-        self._stamps = StampGate(self, self._diagnostics, NAVIGATION_EPOCH if self._chain else ODOM)
+        self._stamps = StampGate(self, self._diagnostics, self.topic_name(NAVIGATION_EPOCH if self._chain else ODOM))
         self.get_logger().info(f"minimax MPC, N = {params.horizon}, Nu = {params.control_horizon}, "
                                f"d_bar = {params.d_bar.tolist()}" if choice.kind == "mpc" else
                                f"PID baseline, wn = {choice.pid.natural_frequency.tolist()} rad/s")
@@ -199,7 +203,7 @@ class MpcNode(ManagedNode):
         try:
             stamp, delivered = read_thrust(data, self._thrusters.names)
         except BadMessage as error:
-            self._diagnostics.drop(THRUST_APPLIED, error)
+            self._diagnostics.drop(self.topic_name(THRUST_APPLIED), error)
             return
         if self._commanded is None or stamp != self._commanded[0] or stamp == self._reported:
             return                      # not of the last command (a respawned node's first), or taken already
@@ -221,7 +225,7 @@ class MpcNode(ManagedNode):
         try:
             stamp, eta, nu = read_odometry(data)
         except BadMessage as error:
-            self._diagnostics.drop(ODOM, error)
+            self._diagnostics.drop(self.topic_name(ODOM), error)
             return
         if not self._stamps.admit(stamp):
             return
@@ -232,7 +236,7 @@ class MpcNode(ManagedNode):
         try:
             stamp, eta, nu = read_odometry(data)
         except BadMessage as error:
-            self._diagnostics.drop(NAVIGATION_ODOM, error)
+            self._diagnostics.drop(self.topic_name(NAVIGATION_ODOM), error)
             return
         self._estimates[stamp] = (eta, nu)
         if len(self._estimates) > KEPT_ESTIMATES:
@@ -243,7 +247,7 @@ class MpcNode(ManagedNode):
         try:
             sample, estimate_stamp = epoch_from_msg(msg)
         except BadMessage as error:
-            self._diagnostics.drop(NAVIGATION_EPOCH, error)
+            self._diagnostics.drop(self.topic_name(NAVIGATION_EPOCH), error)
             return
         if self._planned is not None and sample <= self._planned[0]:
             if sample == self._planned[0]:      # a re-sent sample: the same state and wrench again
@@ -274,7 +278,7 @@ class MpcNode(ManagedNode):
         try:
             self._reference = read_reference(data)
         except BadMessage as error:
-            self._diagnostics.drop(REFERENCE, error)
+            self._diagnostics.drop(self.topic_name(REFERENCE), error)
             return
         if self._sil.lockstep:
             self._act()

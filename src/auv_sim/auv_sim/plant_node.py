@@ -96,6 +96,7 @@ from auv_msgs_py.ros.topics import (
     WRENCH_APPLIED,
     WRENCH_CMD,
     TFMessage,
+    relative,
 )
 from auv_msgs_py.ros.wire import (
     clock_data,
@@ -153,30 +154,33 @@ class PlantNode(ManagedNode):
         self._plant = self._world.plant
         waves = config.waves
 
-        self._odom = self.create_lifecycle_publisher(Odometry, ODOM, WRITER_QOS[ODOM])
+        self._odom = self.create_lifecycle_publisher(Odometry, relative(ODOM), WRITER_QOS[ODOM])
         # Navigation errors (sensors.odometry.*): /auv/odom then carries what the controllers get,
         # with its covariance, and the true state goes to /auv/ground_truth for the run's log.
         self._measured = None
         if self._world.sensor is not None:
             self._variances = config.odometry.variances_enu_flu()
-            self._truth = self.create_lifecycle_publisher(Odometry, GROUND_TRUTH, WRITER_QOS[GROUND_TRUTH])
+            self._truth = self.create_lifecycle_publisher(Odometry, relative(GROUND_TRUTH), WRITER_QOS[GROUND_TRUTH])
         self._clock = self.create_lifecycle_publisher(ClockMsg, CLOCK, WRITER_QOS[CLOCK])
-        self._applied = self.create_lifecycle_publisher(WrenchStamped, WRENCH_APPLIED, WRITER_QOS[WRENCH_APPLIED])
+        self._applied = self.create_lifecycle_publisher(WrenchStamped, relative(WRENCH_APPLIED),
+                                                        WRITER_QOS[WRENCH_APPLIED])
         # The command the loop waits for: the wrench, or with thrusters each thruster's setpoint (module docstring).
         layout = config.vehicle.actuators
         self._thruster_names = None if layout is None else layout.names
         self._command_topic = WRENCH_CMD if layout is None else THRUST_CMD
         self._zero_command = np.zeros(6 if layout is None else len(layout.thrusters))
         self._thrust_applied = (None if layout is None else
-                                self.create_lifecycle_publisher(JointState, THRUST_APPLIED, WRITER_QOS[THRUST_APPLIED]))
-        self._disturbance = self.create_lifecycle_publisher(WrenchStamped, DISTURBANCE, WRITER_QOS[DISTURBANCE])
-        self._path = self.create_lifecycle_publisher(Path, PATH_FLOWN, WRITER_QOS[PATH_FLOWN])
+                                self.create_lifecycle_publisher(JointState, relative(THRUST_APPLIED),
+                                                                WRITER_QOS[THRUST_APPLIED]))
+        self._disturbance = self.create_lifecycle_publisher(WrenchStamped, relative(DISTURBANCE),
+                                                            WRITER_QOS[DISTURBANCE])
+        self._path = self.create_lifecycle_publisher(Path, relative(PATH_FLOWN), WRITER_QOS[PATH_FLOWN])
         self._current_out = (None if self._world.current is None else
-                             self.create_lifecycle_publisher(TwistStamped, CURRENT, WRITER_QOS[CURRENT]))
+                             self.create_lifecycle_publisher(TwistStamped, relative(CURRENT), WRITER_QOS[CURRENT]))
         on = config.navigation.enabled()
         # In the navigation chain the measurements are its navigation node's replay (auv_msgs_py.ros.qos).
         writer_qos = CHAIN_WRITER_QOS if chain else WRITER_QOS
-        self._measurements = {kind: (self.create_lifecycle_publisher(message_type, topic, writer_qos[topic]),
+        self._measurements = {kind: (self.create_lifecycle_publisher(message_type, relative(topic), writer_qos[topic]),
                                      build, topic)
                               for kind, (sensor, topic, message_type, build) in NAVIGATION_TOPICS.items()
                               if sensor in on}
@@ -184,7 +188,7 @@ class PlantNode(ManagedNode):
         # navigation node fuses exactly that before it answers the sample (auv_msgs_py.ros.navigation_messages).
         self._handover = None
         if self._measurements and self._sil.lockstep:
-            self._handover_out = self.create_lifecycle_publisher(DiagnosticArray, SENSOR_HANDOVER,
+            self._handover_out = self.create_lifecycle_publisher(DiagnosticArray, relative(SENSOR_HANDOVER),
                                                                  WRITER_QOS[SENSOR_HANDOVER])
             self._handover = handover_data(sample_ns(0, self._sample_time), [])
         self._trail = PathTrail(every=round(1.0 / self._sample_time))      # one pose per second of sim time
@@ -202,10 +206,11 @@ class PlantNode(ManagedNode):
         self._announced = False         # the state held published since every expected reader listens
         self._alive_writers = None      # alive writers on the command topic, once DDS has said
         # Before the command's subscription: a status and a command that are both waiting are taken in this order.
-        self.create_subscription(DiagnosticArray, MISSION_STATUS, self.when_active(self._on_mission_status),
+        self.create_subscription(DiagnosticArray, relative(MISSION_STATUS), self.when_active(self._on_mission_status),
                                  INPUT_QOS, raw=True)
         self._commands = self.create_subscription(
-            WrenchStamped if layout is None else JointState, self._command_topic, self.when_active(self._on_command),
+            WrenchStamped if layout is None else JointState, relative(self._command_topic),
+            self.when_active(self._on_command),
             INPUT_QOS, raw=True, event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_liveliness))
 
         self._k = 0
@@ -280,13 +285,13 @@ class PlantNode(ManagedNode):
         if self._alive_writers == 0:
             return True
         return not any(info.node_name == MPC_NODE_NAME
-                       for info in self.get_publishers_info_by_topic(self._command_topic))
+                       for info in self.get_publishers_info_by_topic(relative(self._command_topic)))
 
     def _on_mission_status(self, data):
         try:
             progress = read_mission_status(data)
         except BadMessage as error:
-            self._diagnostics.drop(MISSION_STATUS, error, self.stamp)
+            self._diagnostics.drop(self.topic_name(MISSION_STATUS), error, self.stamp)
             return
         if progress.complete and progress.stamp <= self.stamp and not self._halted:
             self._end(f"mission complete at t = {progress.stamp * 1e-9:.2f} s")
@@ -312,7 +317,7 @@ class PlantNode(ManagedNode):
             stamp, command = (read_wrench(data) if self._thruster_names is None
                               else read_thrust(data, self._thruster_names))
         except BadMessage as error:
-            self._diagnostics.drop(self._command_topic, error, self.stamp)
+            self._diagnostics.drop(self.topic_name(self._command_topic), error, self.stamp)
             return
         if not self._sil.lockstep:
             self._command = (command, time.monotonic())
@@ -344,15 +349,16 @@ class PlantNode(ManagedNode):
             self._gone_since = now if self._gone_since is None else self._gone_since
             if now - self._gone_since >= self._sil.command_timeout_s:
                 self._gone_since = None
-                self._fallback(f"no wrench for t = {self.stamp * 1e-9:.1f} s and no MPC on {self._command_topic} "
-                               f"for {self._sil.command_timeout_s} s: applied the zero wrench", "command_timeouts")
+                self._fallback(f"no wrench for t = {self.stamp * 1e-9:.1f} s and no MPC on "
+                               f"{self.topic_name(self._command_topic)} for {self._sil.command_timeout_s} s: applied "
+                               "the zero wrench", "command_timeouts")
                 return
         else:
             self._gone_since = None
         if now - self._last_sent >= self._sil.resend_period_s:
             if not self._loop_closed:
                 waiting = self._readers.waiting_for()
-                self.get_logger().info(f"waiting for the first command on {self._command_topic}"
+                self.get_logger().info(f"waiting for the first command on {self.topic_name(self._command_topic)}"
                                        + (f" and for readers of {waiting}" if waiting else ""),
                                        throttle_duration_sec=5.0)
             self._publish_state()

@@ -1,5 +1,5 @@
 """The SIL graph for a ROS 2 Jazzy install: `ros2 launch auv_sim sil.launch.py [preset:=paper] [seed:=1]
-[mission:=FILE] [record:=true] [bag:=DIR] [unconfigured:=true]`.
+[mission:=FILE] [record:=true] [bag:=DIR] [unconfigured:=true] [namespace:=auv]`.
 
 The three nodes on the parameter files their packages install, as `auv-sil run --processes` starts them:
 the plant owns time (it publishes /clock, so use_sim_time is false for it) and guidance and the MPC run on
@@ -15,8 +15,10 @@ the graph to a rosbag2 MCAP bag (log time = sim time) that `auv-sil report DIR` 
 t_0 until the recorder listens too, and no node answers before the readers of its streams listen, the other
 nodes' and the recorder's (`sil.expected_readers`, from the preset's vehicle and controller: the streams are
 volatile, auv_msgs_py.ros.qos). With unconfigured:=true every node is started with `--unconfigured`
-(auv_msgs_py.ros.lifecycle) and waits, unconfigured, for a lifecycle manager (`ros2 lifecycle set /plant
-configure`, ...: docs/graph.md, "Managed nodes"); nothing flies until all three are active. The launch ends
+(auv_msgs_py.ros.lifecycle) and waits, unconfigured, for a lifecycle manager (`ros2 lifecycle set /auv/plant
+configure`, ...: docs/graph.md, "Managed nodes"); nothing flies until all three are active. namespace:= is the
+vehicle's (its nodes /NAMESPACE/plant, ..., its topics /NAMESPACE/odom, ...; /clock, /diagnostics and /tf stay
+global), the recorder's too. The launch ends
 when the plant's process does (and when the recorder's does: without it the plant would hold t_0 for ever);
 the others are then stopped with SIGINT, which finalizes the bag. Fast DDS (2, as in Jazzy) gets the graph's
 participant profile (auv_msgs_py's config/fastdds.xml: each participant announces itself every 0.1 s for its
@@ -112,7 +114,9 @@ def generate_launch_description():
     # The streams are volatile (auv_msgs_py.ros.qos): no node answers its first sample before their readers, the
     # other nodes' and the recorder's, listen.
     readers = ParameterValue(FromPreset(preset, "expected_readers"), value_type=str)
-    plant = Node(package="auv_sim", executable="plant_node", name="plant", output="screen", arguments=[lifecycle],
+    namespace = LaunchConfiguration("namespace")
+    plant = Node(package="auv_sim", executable="plant_node", name="plant", namespace=namespace, output="screen",
+                 arguments=[lifecycle],
                  parameters=[vehicle_file, preset_file, {"waves.seed": ParameterValue(seed, value_type=int),
                                                          "sil.min_subscribers": listeners,
                                                          "sil.expected_readers": readers,
@@ -120,7 +124,7 @@ def generate_launch_description():
                                                          "sil.exit_at_end": True,
                                                          "use_sim_time": False}])
     recorder = ExecuteProcess(cmd=[PathJoinSubstitution([FindPackagePrefix("auv_sim"), "lib", "auv_sim", "auv-sil"]),
-                                   "record", "--bag", LaunchConfiguration("bag")],
+                                   "record", "--bag", LaunchConfiguration("bag"), "--namespace", namespace],
                               output="screen", condition=IfCondition(record))
     return LaunchDescription([
         # The installed presets the graph flies (authors-code's velocity overwrite is the plain loop's only).
@@ -135,6 +139,8 @@ def generate_launch_description():
                               description="record every topic with auv-sil record"),
         DeclareLaunchArgument("bag", default_value=["bags/", preset, "-", seed, "-launch"],
                               description="bag directory to create when record:=true"),
+        DeclareLaunchArgument("namespace", default_value="auv",
+                              description="the vehicle's namespace: its nodes and topics (/auv/odom, /auv/mpc)"),
         DeclareLaunchArgument("unconfigured", default_value="false", choices=["true", "false"],
                               description="start every node unconfigured, for a lifecycle manager (ros2 lifecycle "
                                           "set NODE configure, then activate) to bring up"),
@@ -142,11 +148,12 @@ def generate_launch_description():
         SetEnvironmentVariable("FASTRTPS_DEFAULT_PROFILES_FILE",
                                EnvironmentVariable("FASTRTPS_DEFAULT_PROFILES_FILE", default_value=dds_profile)),
         plant,
-        Node(package="auv_guidance", executable="guidance_node", name="guidance", output="screen",
-             arguments=[lifecycle],
+        Node(package="auv_guidance", executable="guidance_node", name="guidance", namespace=namespace,
+             output="screen", arguments=[lifecycle],
              parameters=[preset_file, {"guidance.mission_file": LaunchConfiguration("mission"),
                                        "sil.expected_readers": readers, "use_sim_time": True}]),
-        Node(package="auv_mpc", executable="mpc_node", name="mpc", output="screen", arguments=[lifecycle],
+        Node(package="auv_mpc", executable="mpc_node", name="mpc", namespace=namespace, output="screen",
+             arguments=[lifecycle],
              parameters=[vehicle_file, preset_file, {"sil.expected_readers": readers, "use_sim_time": True}]),
         recorder,
         # The run is over when the plant is (mission complete, t_max, a fault) or nothing records it.

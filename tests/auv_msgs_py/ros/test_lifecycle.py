@@ -24,9 +24,10 @@ NODES = {
 
 def own_topics(node):
     """The topics the node publishes or subscribes, but for what every (lifecycle) node has."""
-    topics = {topic for topic, _ in node.get_publisher_names_and_types_by_node(node.get_name(), "/")}
-    topics |= {topic for topic, _ in node.get_subscriber_names_and_types_by_node(node.get_name(), "/")}
-    return topics - {"/rosout", "/parameter_events", f"/{node.get_name()}/transition_event"}
+    name, namespace = node.get_name(), node.get_namespace()
+    topics = {topic for topic, _ in node.get_publisher_names_and_types_by_node(name, namespace)}
+    topics |= {topic for topic, _ in node.get_subscriber_names_and_types_by_node(name, namespace)}
+    return topics - {"/rosout", "/parameter_events", f"{node.get_fully_qualified_name()}/transition_event"}
 
 
 @pytest.mark.parametrize("name", NODES)

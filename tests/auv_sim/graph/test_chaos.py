@@ -450,7 +450,7 @@ def timed(graph, *args):
 bringup._run_to_the_end = timed
 sys.exit(cli.main())
 """
-NODE_LOGGERS = ("plant", "guidance", "mpc")
+NODE_LOGGERS = ("auv.plant", "auv.guidance", "auv.mpc")     # rcl names a logger by the node's namespace and name
 LOG_FORMAT = "[{severity}] [{time}] [{name}]: {message}"
 
 
@@ -473,7 +473,7 @@ def _nodes_started(log_dir):
     first = {}
     for path in Path(log_dir).glob("*.log"):
         for line in path.read_text().splitlines():
-            match = re.match(r"\[INFO\] \[(\d+\.\d+)\] \[(\w+)\]", line)
+            match = re.match(r"\[INFO\] \[(\d+\.\d+)\] \[([\w.]+)\]", line)
             if match and match[2] in NODE_LOGGERS:
                 first.setdefault(match[2], float(match[1]))
     assert set(first) == set(NODE_LOGGERS), first

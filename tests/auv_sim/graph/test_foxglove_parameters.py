@@ -100,6 +100,7 @@ class ParameterSession:
 def test_client_names_are_node_dot_parameter_and_json_numbers_take_the_declared_type():
     assert split_parameter_name("/mpc.mpc.q") == ("/mpc", "mpc.q")
     assert split_parameter_name("/mpc.sample_time_s") == ("/mpc", "sample_time_s")
+    assert split_parameter_name("/auv/mpc.mpc.q") == ("/auv/mpc", "mpc.q")       # a node in a namespace
     assert split_parameter_name("mpc.q") is None and split_parameter_name("/mpc") is None
     double_array = to_ros("mpc.q", Parameter("/mpc.mpc.q", value=[4, 4, 4, 1, 1, 1]),
                           ParameterType.PARAMETER_DOUBLE_ARRAY)
@@ -118,7 +119,7 @@ class TunableMpc(Node):
     a read-only sample_time_s."""
 
     def __init__(self, **kwargs):
-        super().__init__("mpc", **kwargs)
+        super().__init__("mpc", namespace="/auv", **kwargs)
         self.declare_parameter("mpc.q", [5.0, 5.0, 5.0, 0.1, 0.1, 0.1])
         self.declare_parameter("sample_time_s", 0.1, ParameterDescriptor(read_only=True))
         self.add_on_set_parameters_callback(self._check)
@@ -148,19 +149,20 @@ def test_the_parameters_panel_lists_sets_and_follows_a_nodes_parameters(domain_i
                 session = ParameterSession(socket)
                 seen["all"] = session.get()
                 seen["unreachable"] = [s["message"] for s in session.statuses]
-                session.follow(["/mpc.mpc.q"])
-                seen["set"] = session.set_parameters([{"name": "/mpc.mpc.q", "value": [4, 4, 4, 1, 1, 1]}])
-                seen["followed"] = session.updated_to("/mpc.mpc.q", [4.0, 4.0, 4.0, 1.0, 1.0, 1.0])
+                session.follow(["/auv/mpc.mpc.q"])
+                seen["set"] = session.set_parameters([{"name": "/auv/mpc.mpc.q", "value": [4, 4, 4, 1, 1, 1]}])
+                seen["followed"] = session.updated_to("/auv/mpc.mpc.q", [4.0, 4.0, 4.0, 1.0, 1.0, 1.0])
                 seen["refused"] = session.set_parameters([
-                    {"name": "/mpc.mpc.q", "value": [1, 1, 1, 0, 1, 1]}, {"name": "/monitor.x", "value": 1}])
+                    {"name": "/auv/mpc.mpc.q", "value": [1, 1, 1, 0, 1, 1]}, {"name": "/monitor.x", "value": 1}])
                 # One request to one node is taken whole or refused whole: a valid q with a read-only one.
                 seen["atomic"] = session.set_parameters([
-                    {"name": "/mpc.mpc.q", "value": [2, 2, 2, 1, 1, 1]}, {"name": "/mpc.sample_time_s", "value": 0.2}])
+                    {"name": "/auv/mpc.mpc.q", "value": [2, 2, 2, 1, 1, 1]},
+                    {"name": "/auv/mpc.sample_time_s", "value": 0.2}])
                 seen["errors"] = session.errors()
-                seen["after"] = session.get(["/mpc.mpc.q", "/mpc.sample_time_s", "/mpc.no_such"])
+                seen["after"] = session.get(["/auv/mpc.mpc.q", "/auv/mpc.sample_time_s", "/auv/mpc.no_such"])
                 seen["set_elsewhere"] = True        # the main thread sets it on the node itself
                 time.sleep(0.5)
-                seen["elsewhere"] = session.get(["/mpc.mpc.q"])
+                seen["elsewhere"] = session.get(["/auv/mpc.mpc.q"])
         except BaseException as exc:        # reported by the main thread
             failures.append(exc)
 
@@ -184,28 +186,28 @@ def test_the_parameters_panel_lists_sets_and_follows_a_nodes_parameters(domain_i
         raise failures[0]
 
     # Every parameter of the node that answers, typed; the absent plant and guidance are said to be so.
-    assert set(seen["all"]) == {"/mpc.mpc.q", "/mpc.sample_time_s", "/mpc.use_sim_time",
-                                "/mpc.start_type_description_service"}
-    assert seen["all"]["/mpc.mpc.q"] == {"name": "/mpc.mpc.q", "type": "float64_array",
+    assert set(seen["all"]) == {"/auv/mpc.mpc.q", "/auv/mpc.sample_time_s", "/auv/mpc.use_sim_time",
+                                "/auv/mpc.start_type_description_service"}
+    assert seen["all"]["/auv/mpc.mpc.q"] == {"name": "/auv/mpc.mpc.q", "type": "float64_array",
                                          "value": [5.0, 5.0, 5.0, 0.1, 0.1, 0.1]}
-    assert any("/plant" in m and "not reachable" in m for m in seen["unreachable"])
-    assert any("/guidance" in m and "not reachable" in m for m in seen["unreachable"])
+    assert any("/auv/plant" in m and "not reachable" in m for m in seen["unreachable"])
+    assert any("/auv/guidance" in m and "not reachable" in m for m in seen["unreachable"])
     # A set the node takes comes back as it now holds it, and to the clients that follow it.
-    assert seen["set"]["/mpc.mpc.q"]["value"] == [4.0, 4.0, 4.0, 1.0, 1.0, 1.0]
+    assert seen["set"]["/auv/mpc.mpc.q"]["value"] == [4.0, 4.0, 4.0, 1.0, 1.0, 1.0]
     assert seen["followed"]
     # Refused (the node's own check; read-only; no such node): unchanged, each reason an error status.
-    assert seen["refused"]["/mpc.mpc.q"]["value"] == [4.0, 4.0, 4.0, 1.0, 1.0, 1.0]
+    assert seen["refused"]["/auv/mpc.mpc.q"]["value"] == [4.0, 4.0, 4.0, 1.0, 1.0, 1.0]
     assert "/monitor.x" not in seen["refused"]
-    assert seen["atomic"]["/mpc.mpc.q"]["value"] == [4.0, 4.0, 4.0, 1.0, 1.0, 1.0]
-    assert seen["atomic"]["/mpc.sample_time_s"]["value"] == 0.1
+    assert seen["atomic"]["/auv/mpc.mpc.q"]["value"] == [4.0, 4.0, 4.0, 1.0, 1.0, 1.0]
+    assert seen["atomic"]["/auv/mpc.sample_time_s"]["value"] == 0.1
     errors = seen["errors"]
-    assert any("/mpc.mpc.q" in m and "every weight must be > 0" in m for m in errors), errors
-    assert any("/mpc.sample_time_s" in m and "read-only" in m for m in errors), errors
+    assert any("/auv/mpc.mpc.q" in m and "every weight must be > 0" in m for m in errors), errors
+    assert any("/auv/mpc.sample_time_s" in m and "read-only" in m for m in errors), errors
     assert any("/monitor.x" in m for m in errors), errors
-    assert set(seen["after"]) == {"/mpc.mpc.q", "/mpc.sample_time_s"}
-    assert seen["after"]["/mpc.mpc.q"]["value"] == [4.0, 4.0, 4.0, 1.0, 1.0, 1.0]
+    assert set(seen["after"]) == {"/auv/mpc.mpc.q", "/auv/mpc.sample_time_s"}
+    assert seen["after"]["/auv/mpc.mpc.q"]["value"] == [4.0, 4.0, 4.0, 1.0, 1.0, 1.0]
     # A change made elsewhere (here the node's own set) is what the client gets when it asks again.
-    assert seen["elsewhere"]["/mpc.mpc.q"]["value"] == [3.0, 3.0, 3.0, 1.0, 1.0, 1.0]
+    assert seen["elsewhere"]["/auv/mpc.mpc.q"]["value"] == [3.0, 3.0, 3.0, 1.0, 1.0, 1.0]
 
 
 @pytest.fixture
@@ -234,7 +236,7 @@ def run_with_parameter_client(script, domain_id, mission, processes=False, bag_d
                 while True:
                     listed = session.get()
                     nodes = {split_parameter_name(name)[0] for name in listed}
-                    if nodes >= {"/plant", "/guidance", "/mpc"}:
+                    if nodes >= {"/auv/plant", "/auv/guidance", "/auv/mpc"}:
                         break
                     assert time.monotonic() < deadline, f"only {sorted(nodes)} listed"
                     time.sleep(0.2)
@@ -265,22 +267,22 @@ def run_with_parameter_client(script, domain_id, mission, processes=False, bag_d
 def test_a_runs_parameters_are_listed_with_the_presets_values_and_a_read_only_one_stays(
         processes, recorded, domain_id, long_mission, tmp_path):
     def script(session):
-        session.follow(["/mpc.sample_time_s"])
-        answer = session.set_parameters([{"name": "/mpc.sample_time_s", "value": 0.2}])
-        return answer, session.errors(), session.updated_to("/mpc.sample_time_s", 0.1)
+        session.follow(["/auv/mpc.sample_time_s"])
+        answer = session.set_parameters([{"name": "/auv/mpc.sample_time_s", "value": 0.2}])
+        return answer, session.errors(), session.updated_to("/auv/mpc.sample_time_s", 0.1)
 
     (answer, errors, followed), listed, _ = run_with_parameter_client(
         script, domain_id, long_mission, processes, tmp_path / "bag" if recorded else None)
     preset = flatten(load_scenario("paper").parameters)
-    assert listed["/mpc.mpc.q"] == {"name": "/mpc.mpc.q", "type": "float64_array", "value": preset["mpc.q"]}
-    assert listed["/mpc.mpc.r"]["value"] == preset["mpc.r"]
-    assert listed["/guidance.guidance.sphere_of_acceptance_m"]["value"] == preset["guidance.sphere_of_acceptance_m"]
-    assert listed["/plant.waves.seed"]["value"] == preset["waves.seed"]
+    assert listed["/auv/mpc.mpc.q"] == {"name": "/auv/mpc.mpc.q", "type": "float64_array", "value": preset["mpc.q"]}
+    assert listed["/auv/mpc.mpc.r"]["value"] == preset["mpc.r"]
+    assert listed["/auv/guidance.guidance.sphere_of_acceptance_m"]["value"] == preset["guidance.sphere_of_acceptance_m"]
+    assert listed["/auv/plant.waves.seed"]["value"] == preset["waves.seed"]
     # A vehicle description's key the Naminow-D's file leaves out has no value to show; every other is there.
-    assert "/plant.vehicle.linear_damping" not in listed and listed["/plant.vehicle.length_m"]["value"] == 3.0
+    assert "/auv/plant.vehicle.linear_damping" not in listed and listed["/auv/plant.vehicle.length_m"]["value"] == 3.0
     # The sample time is read-only on every node: refused by rclpy, saying so; the value stays.
-    assert answer["/mpc.sample_time_s"]["value"] == preset["sample_time_s"] == 0.1 and followed
-    assert any("/mpc.sample_time_s" in m and "read-only" in m for m in errors), errors
+    assert answer["/auv/mpc.sample_time_s"]["value"] == preset["sample_time_s"] == 0.1 and followed
+    assert any("/auv/mpc.sample_time_s" in m and "read-only" in m for m in errors), errors
 
 
 def test_the_mpcs_weights_set_mid_run_are_what_it_then_holds(domain_id, long_mission):
@@ -288,19 +290,19 @@ def test_the_mpcs_weights_set_mid_run_are_what_it_then_holds(domain_id, long_mis
     new_q = [4.0, 4.0, 4.0, 1.0, 1.0, 1.0]
 
     def script(session):
-        session.follow(["/mpc.mpc.q"])
-        answer = session.set_parameters([{"name": "/mpc.mpc.q", "value": [4, 4, 4, 1, 1, 1]}])
+        session.follow(["/auv/mpc.mpc.q"])
+        answer = session.set_parameters([{"name": "/auv/mpc.mpc.q", "value": [4, 4, 4, 1, 1, 1]}])
         errors = session.errors()
         if errors:                      # refused (read-only before mpc.q is dynamic): the reason is the failure
             return answer, errors, False, None
         time.sleep(0.5)                 # some samples flown with it
-        return answer, errors, session.updated_to("/mpc.mpc.q", new_q), session.get(["/mpc.mpc.q"])
+        return answer, errors, session.updated_to("/auv/mpc.mpc.q", new_q), session.get(["/auv/mpc.mpc.q"])
 
     (answer, errors, followed, later), _, log = run_with_parameter_client(script, domain_id, long_mission)
     assert not errors, errors
-    assert answer["/mpc.mpc.q"]["value"] == new_q
+    assert answer["/auv/mpc.mpc.q"]["value"] == new_q
     assert followed
-    assert later["/mpc.mpc.q"]["value"] == new_q
+    assert later["/auv/mpc.mpc.q"]["value"] == new_q
     # And the MPC flew with it from one sample on: what the same change scheduled there flies.
     [change] = log.parameter_changes
     assert (change.node, change.name, change.new) == ("mpc", "mpc.q", new_q)
@@ -334,12 +336,12 @@ def test_a_change_made_elsewhere_reaches_the_clients_that_follow_it_and_every_no
                     assert time.monotonic() < deadline, f"the monitor is not listed: {sorted(listed)}"
                     time.sleep(0.2)
                 seen["listed"] = listed
-                session.follow(["/mpc.mpc.q"])
+                session.follow(["/auv/mpc.mpc.q"])
                 time.sleep(0.2)                     # the server has taken the subscription
                 seen["set_elsewhere"] = True        # the main thread sets it on the node itself
-                seen["followed"] = session.updated_to("/mpc.mpc.q", new_q)
+                seen["followed"] = session.updated_to("/auv/mpc.mpc.q", new_q)
                 seen["unfollowed_updates"] = [p["name"] for u in session.updates for p in u["parameters"]
-                                              if p["name"] != "/mpc.mpc.q"]
+                                              if p["name"] != "/auv/mpc.mpc.q"]
                 seen["watched"] = [topic for topic, channel in live.channels.items() if channel.has_sinks()]
         except BaseException as exc:        # reported by the main thread
             failures.append(exc)
@@ -364,7 +366,7 @@ def test_a_change_made_elsewhere_reaches_the_clients_that_follow_it_and_every_no
     if failures:
         raise failures[0]
     assert seen["listed"]["/sil_monitor.use_sim_time"]["value"] is False
-    assert "/mpc.mpc.q" in seen["listed"]
+    assert "/auv/mpc.mpc.q" in seen["listed"]
     assert seen["followed"]
     assert seen["unfollowed_updates"] == []          # only what the client follows
     assert seen["watched"] == []                     # the loopback client subscribes no channel

@@ -170,11 +170,11 @@ def test_bad_messages_are_dropped_counted_and_change_nothing(short_mission, doma
     assert by_topic["/auv/reference"].keys() == {"header.frame_id: unexpected frame", "pose.position: not finite"}
     assert by_topic["/auv/wrench_cmd"].keys() == {"wrench.force: not finite"}
     assert by_topic["/auv/waypoints"].keys() == {"poses[1].pose.position: not finite"}
-    assert int(counts["/guidance"]["dropped /auv/odom"]) > 0
-    assert int(counts["/guidance"]["dropped /auv/waypoints"]) > 0
-    assert int(counts["/mpc"]["dropped /auv/odom"]) > 0
-    assert int(counts["/mpc"]["dropped /auv/reference"]) > 0
-    assert int(counts["/plant"]["dropped /auv/wrench_cmd"]) > 0
+    assert int(counts["/auv/guidance"]["dropped /auv/odom"]) > 0
+    assert int(counts["/auv/guidance"]["dropped /auv/waypoints"]) > 0
+    assert int(counts["/auv/mpc"]["dropped /auv/odom"]) > 0
+    assert int(counts["/auv/mpc"]["dropped /auv/reference"]) > 0
+    assert int(counts["/auv/plant"]["dropped /auv/wrench_cmd"]) > 0
     logs = capfd.readouterr().err
     for problem in ("pose.pose.position: not finite", "pose.pose.orientation: quaternion of zero norm",
                     "header.frame_id: expected 'map', got 'odom'", "pose.position: not finite",
@@ -191,7 +191,7 @@ def test_plant_survives_a_dead_mpc_and_the_loop_recovers(short_mission, domain_i
         died_at = monitor.latest_stamp
 
         def fallbacks():
-            return [fault for fault in monitor.faults if fault[1] == "/plant"]
+            return [fault for fault in monitor.faults if fault[1] == "/auv/plant"]
         assert graph.spin_until(lambda: len(fallbacks()) >= 5, 30.0)
         assert all("no wrench" in message and "zero wrench" in message for _, _, message in fallbacks())
         fallback_stamps = [stamp for stamp, _, _ in fallbacks()]

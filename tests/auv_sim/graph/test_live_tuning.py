@@ -31,7 +31,7 @@ def fly_setting(scenario, domain_id, parameters, bag=None):
     once the loop is past SET_AFTER_NS; (the node's answer, the RunLog)."""
     with Graph(scenario, domain_id=domain_id, bag=bag) as graph:
         client_node = graph.attach(_client_node(graph))
-        client = AsyncParameterClient(client_node, "mpc")
+        client = AsyncParameterClient(client_node, "/auv/mpc")
         assert graph.spin_until(lambda: client.services_are_ready(), 30.0), "no parameter services on /mpc"
         assert graph.spin_until(lambda: (graph.monitor.latest_stamp or 0) >= SET_AFTER_NS, 60.0)
         future = client.set_parameters_atomically(parameters)
@@ -80,7 +80,7 @@ def test_a_live_change_is_taken_at_one_sample_recorded_and_flies_as_the_same_cha
         events = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
     changed = [(event.node, p.name, list(p.value.double_array_value)) for event in events
                for p in event.changed_parameters]
-    assert ("/mpc", "mpc.q", NEW_Q) in changed
+    assert ("/auv/mpc", "mpc.q", NEW_Q) in changed
 
 
 @pytest.mark.parametrize("parameters, words", [
@@ -129,7 +129,7 @@ def test_a_scheduled_change_is_set_on_the_nodes_parameters_and_announced(tmp_pat
         connections = [c for c in reader.connections if c.topic == "/parameter_events"]
         events = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
     changed = {(event.node, p.name) for event in events for p in event.changed_parameters}
-    assert {("/mpc", "mpc.q"), ("/guidance", "guidance.circle_of_acceptance_m")} <= changed
+    assert {("/auv/mpc", "mpc.q"), ("/auv/guidance", "guidance.circle_of_acceptance_m")} <= changed
 
 
 def test_a_respawned_mpc_flies_on_with_the_values_it_was_tuned_to(tmp_path, domain_id):
@@ -138,7 +138,7 @@ def test_a_respawned_mpc_flies_on_with_the_values_it_was_tuned_to(tmp_path, doma
     scenario = load_scenario("paper", {"guidance": {"mission_file": str(far)}, "simulation": {"t_max_s": 3000.0}})
     with Graph(scenario, processes=True, domain_id=domain_id) as graph:
         client_node = graph.attach(_client_node(graph))
-        client = AsyncParameterClient(client_node, "mpc")
+        client = AsyncParameterClient(client_node, "/auv/mpc")
         assert graph.spin_until(lambda: client.services_are_ready(), 60.0), "no parameter services on /mpc"
         assert graph.spin_until(lambda: (graph.monitor.latest_stamp or 0) >= SET_AFTER_NS, 120.0)
         future = client.set_parameters_atomically([Parameter("mpc.q", value=NEW_Q)])

@@ -77,21 +77,21 @@ def paper_value(name):
 
 
 def test_list_prints_each_of_the_nodes_parameters_sorted_one_a_line(graph_nodes, domain_id, capsys):
-    status, out, err = param(capsys, domain_id, "list", "mpc")
+    status, out, err = param(capsys, domain_id, "list", "/auv/mpc")
     assert status == EXIT_COMPLETE, err
     lines = out.splitlines()
-    assert all(line.startswith("  ") for line in lines)        # as `ros2 param list /mpc` prints them
+    assert all(line.startswith("  ") for line in lines)        # as `ros2 param list /auv/mpc` prints them
     names = [line.strip() for line in lines]
     assert names == sorted(names)
     assert {"mpc.q", "mpc.r", "mpc.d_bar", "sample_time_s", "input_bound", "use_sim_time"} <= set(names)
     assert set(names) == set(graph_nodes["mpc"].list_parameters([], 0).names)
-    status, out, err = param(capsys, domain_id, "list", "/guidance")
+    status, out, err = param(capsys, domain_id, "list", "/auv/guidance")
     assert status == EXIT_COMPLETE, err
     assert "  guidance.circle_of_acceptance_m" in out.splitlines() and "  mpc.q" not in out.splitlines()
 
 
 def test_list_describe_gives_each_parameters_type_read_only_flag_and_description(graph_nodes, domain_id, capsys):
-    status, out, err = param(capsys, domain_id, "list", "mpc", "--describe")
+    status, out, err = param(capsys, domain_id, "list", "/auv/mpc", "--describe")
     assert status == EXIT_COMPLETE, err
     blocks = {}             # name: the block's lines
     for line in out.splitlines():
@@ -127,33 +127,33 @@ def test_list_without_a_node_lists_every_nodes_parameters_under_its_name(graph_n
     assert status == EXIT_COMPLETE, err
     blocks = node_blocks(out)
     # Every node with parameter services, sorted by name (this test's hidden client node is not one).
-    assert list(blocks) == ["/guidance", "/mpc", "/plant"]
+    assert list(blocks) == ["/auv/guidance", "/auv/mpc", "/auv/plant"]
     for name, node in graph_nodes.items():
-        assert blocks[f"/{name}"] == [f"  {n}" for n in sorted(node.list_parameters([], 0).names)]
-    status, single, err = param(capsys, domain_id, "list", "mpc")
+        assert blocks[f"/auv/{name}"] == [f"  {n}" for n in sorted(node.list_parameters([], 0).names)]
+    status, single, err = param(capsys, domain_id, "list", "/auv/mpc")
     assert status == EXIT_COMPLETE, err
-    assert single.splitlines() == blocks["/mpc"]        # a node's own listing: the same lines, no header
+    assert single.splitlines() == blocks["/auv/mpc"]        # a node's own listing: the same lines, no header
 
 
 def test_list_filter_keeps_the_names_its_regular_expression_matches_from_their_start(graph_nodes, domain_id,
                                                                                   capsys):
     status, out, err = param(capsys, domain_id, "list", "--filter", r"mpc\.(q|r)$|use_sim_time")
     assert status == EXIT_COMPLETE, err
-    assert node_blocks(out) == {"/guidance": ["  use_sim_time"], "/mpc": ["  mpc.q", "  mpc.r", "  use_sim_time"],
-                                "/plant": ["  use_sim_time"]}
+    assert node_blocks(out) == {"/auv/guidance": ["  use_sim_time"],
+                                "/auv/mpc": ["  mpc.q", "  mpc.r", "  use_sim_time"], "/auv/plant": ["  use_sim_time"]}
     status, out, err = param(capsys, domain_id, "list", "--filter", r"waves\.seed")
     assert status == EXIT_COMPLETE, err
-    assert out == "/plant:\n  waves.seed\n"         # a node none of whose names match has no header
-    status, out, err = param(capsys, domain_id, "list", "mpc", "--filter", "mpc.hori")
+    assert out == "/auv/plant:\n  waves.seed\n"         # a node none of whose names match has no header
+    status, out, err = param(capsys, domain_id, "list", "/auv/mpc", "--filter", "mpc.hori")
     assert status == EXIT_COMPLETE, err
     assert out == "  mpc.horizon\n"
-    status, out, err = param(capsys, domain_id, "list", "mpc", "--filter", "q$")      # re.match: from the start
+    status, out, err = param(capsys, domain_id, "list", "/auv/mpc", "--filter", "q$")      # re.match: from the start
     assert status == EXIT_COMPLETE and out == "", err
 
 
 def test_describe_prints_the_descriptor_the_node_declared_as_ros2_param_describe_does(graph_nodes, domain_id,
                                                                                       capsys):
-    status, out, err = param(capsys, domain_id, "describe", "mpc", "sample_time_s", "mpc.q")
+    status, out, err = param(capsys, domain_id, "describe", "/auv/mpc", "sample_time_s", "mpc.q")
     assert status == EXIT_COMPLETE, err
     sample_time, q = graph_nodes["mpc"].describe_parameters(["sample_time_s", "mpc.q"])
     assert sample_time.read_only and not q.read_only        # read-only unless the schema declares it dynamic
@@ -168,19 +168,19 @@ def test_describe_prints_the_descriptor_the_node_declared_as_ros2_param_describe
         "  Constraints:", f"    Additional constraints: {q.additional_constraints}",
     ]) + "\n"
     # `list --describe` states the flag either way, as it did: the writable weight is "false".
-    status, out, err = param(capsys, domain_id, "list", "mpc", "--describe", "--filter", r"mpc\.q$")
+    status, out, err = param(capsys, domain_id, "list", "/auv/mpc", "--describe", "--filter", r"mpc\.q$")
     assert status == EXIT_COMPLETE, err
     assert "    Read only: false" in out.splitlines() and "    Read only: true" not in out.splitlines()
 
 
 @pytest.mark.parametrize("node, name, label", [
-    ("mpc", "mpc.q", "Double values are:"),
-    ("/mpc", "sample_time_s", "Double value is:"),
-    ("mpc", "mpc.horizon", "Integer value is:"),
-    ("mpc", "mpc.solver", "String value is:"),
-    ("mpc", "controller.observer.enabled", "Boolean value is:"),
-    ("guidance", "guidance.circle_of_acceptance_m", "Double value is:"),
-    ("plant", "waves.seed", "Integer value is:"),
+    ("/auv/mpc", "mpc.q", "Double values are:"),
+    ("/auv/mpc", "sample_time_s", "Double value is:"),
+    ("/auv/mpc", "mpc.horizon", "Integer value is:"),
+    ("/auv/mpc", "mpc.solver", "String value is:"),
+    ("/auv/mpc", "controller.observer.enabled", "Boolean value is:"),
+    ("/auv/guidance", "guidance.circle_of_acceptance_m", "Double value is:"),
+    ("/auv/plant", "waves.seed", "Integer value is:"),
 ])
 def test_get_prints_the_value_the_preset_gives_as_ros2_param_get_does(graph_nodes, domain_id, capsys, node, name,
                                                                        label):
@@ -192,16 +192,16 @@ def test_get_prints_the_value_the_preset_gives_as_ros2_param_get_does(graph_node
 def test_a_vehicle_descriptions_key_the_file_leaves_out_is_declared_and_not_set(graph_nodes, domain_id, capsys):
     """The Naminow-D sets no linear damping: the key is listed, described as a double array, and `get` says
     "Parameter not set." as `ros2 param get` does (rclpy answers no value, as for an undeclared name)."""
-    status, out, err = param(capsys, domain_id, "get", "plant", "vehicle.linear_damping")
+    status, out, err = param(capsys, domain_id, "get", "/auv/plant", "vehicle.linear_damping")
     assert (status, out) == (EXIT_COMPLETE, "Parameter not set.\n"), err
-    status, out, err = param(capsys, domain_id, "describe", "mpc", "vehicle.actuators.thruster_max_forward_n")
+    status, out, err = param(capsys, domain_id, "describe", "/auv/mpc", "vehicle.actuators.thruster_max_forward_n")
     assert status == EXIT_COMPLETE and "  Type: double array" in out.splitlines(), err
-    status, out, err = param(capsys, domain_id, "list", "plant", "--filter", r"vehicle\.actuators\.")
+    status, out, err = param(capsys, domain_id, "list", "/auv/plant", "--filter", r"vehicle\.actuators\.")
     assert status == EXIT_COMPLETE and "  vehicle.actuators.kind" in out.splitlines(), err
 
 
 def test_set_of_a_read_only_parameter_exits_2_with_the_nodes_reason(graph_nodes, domain_id, capsys):
-    status, out, err = param(capsys, domain_id, "set", "mpc", "sample_time_s", "0.2")
+    status, out, err = param(capsys, domain_id, "set", "/auv/mpc", "sample_time_s", "0.2")
     assert status == EXIT_BAD_INPUT
     assert out == ""
     assert err == "Setting parameter failed: Trying to set a read-only parameter: sample_time_s.\n"
@@ -211,14 +211,14 @@ def test_set_of_a_read_only_parameter_exits_2_with_the_nodes_reason(graph_nodes,
 @pytest.mark.parametrize("verb", [["get"], ["set"], ["describe"]])
 def test_an_unknown_parameter_exits_2_naming_it(graph_nodes, domain_id, capsys, verb):
     value = ["1.0"] if verb == ["set"] else []
-    status, out, err = param(capsys, domain_id, *verb, "mpc", "mpc.no_such_weight", *value)
+    status, out, err = param(capsys, domain_id, *verb, "/auv/mpc", "mpc.no_such_weight", *value)
     assert status == EXIT_BAD_INPUT and out == ""
-    assert err == ("auv-sil: error: mpc.no_such_weight: no such parameter on node /mpc "
-                   "(`auv-sil param list /mpc` lists them)\n")
+    assert err == ("auv-sil: error: mpc.no_such_weight: no such parameter on node /auv/mpc "
+                   "(`auv-sil param list /auv/mpc` lists them)\n")
 
 
 def test_a_value_not_of_the_declared_type_exits_2_before_it_is_sent(graph_nodes, domain_id, capsys):
-    status, out, err = param(capsys, domain_id, "set", "mpc", "mpc.horizon", "3.5")
+    status, out, err = param(capsys, domain_id, "set", "/auv/mpc", "mpc.horizon", "3.5")
     assert status == EXIT_BAD_INPUT and out == ""
     assert err == "auv-sil: error: mpc.horizon: expected an integer (the parameter's declared type), got '3.5'\n"
     assert graph_nodes["mpc"].get_parameter("mpc.horizon").value == paper_value("mpc.horizon")
@@ -227,16 +227,16 @@ def test_a_value_not_of_the_declared_type_exits_2_before_it_is_sent(graph_nodes,
 # The next two need the nodes' dynamic parameters (mpc.q, mpc.r, ... writable, checked by the
 # node's on-set callback); until then mpc.q is read-only and the first fails.
 def test_set_of_a_dynamic_parameter_takes_the_value_converted_to_its_type(graph_nodes, domain_id, capsys):
-    status, out, err = param(capsys, domain_id, "set", "mpc", "mpc.q", "[5, 5, 5, 1, 1, 1]")   # integers: doubles
+    status, out, err = param(capsys, domain_id, "set", "/auv/mpc", "mpc.q", "[5, 5, 5, 1, 1, 1]")   # integers: doubles
     assert status == EXIT_COMPLETE, err
     assert out == "Set parameter successful\n"
-    status, out, err = param(capsys, domain_id, "get", "mpc", "mpc.q")
+    status, out, err = param(capsys, domain_id, "get", "/auv/mpc", "mpc.q")
     assert status == EXIT_COMPLETE, err
     assert out == "Double values are: [5.0, 5.0, 5.0, 1.0, 1.0, 1.0]\n"
 
 
 def test_set_of_a_value_the_node_refuses_exits_2_with_its_reason(graph_nodes, domain_id, capsys):
-    status, out, err = param(capsys, domain_id, "set", "mpc", "mpc.r", "[0, 0, 0, 0, 0, 0]")
+    status, out, err = param(capsys, domain_id, "set", "/auv/mpc", "mpc.r", "[0, 0, 0, 0, 0, 0]")
     assert status == EXIT_BAD_INPUT and out == ""
     assert err.startswith("Setting parameter failed: ") and "mpc.r" in err and err.count("\n") == 1, err
     assert list(graph_nodes["mpc"].get_parameter("mpc.r").value) == paper_value("mpc.r")
@@ -250,13 +250,13 @@ def test_a_node_that_is_not_there_exits_1_within_the_timeout_naming_it_and_the_d
     elapsed = time.monotonic() - started
     assert done.returncode == EXIT_INCOMPLETE, done.stderr
     assert done.stdout == ""
-    assert done.stderr.startswith(f"auv-sil: error: no node /mpc on ROS domain {domain_id} within 2 s"), done.stderr
+    assert done.stderr.startswith(f"auv-sil: error: no node /auv/mpc on ROS domain {domain_id} within 2 s"), done.stderr
     assert "Traceback" not in done.stderr and done.stderr.count("\n") == 1
     assert 2.0 <= elapsed < 2.0 + 15.0         # the wait, and the interpreter's and rclpy's start under load
 
 
 def test_a_closed_output_ends_the_command_without_a_traceback(graph_nodes, domain_id):
-    process = subprocess.Popen([AUV_SIL, "param", "list", "mpc", "--describe", "--domain-id", str(domain_id)],
+    process = subprocess.Popen([AUV_SIL, "param", "list", "/auv/mpc", "--describe", "--domain-id", str(domain_id)],
                                env=dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM"), stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
     process.stdout.close()          # `| head` that has read all it wanted, before the first line
@@ -299,4 +299,5 @@ def test_the_command_lines_default_timeout_is_the_clients():
     for command in (["list", "mpc"], ["list"], ["describe", "mpc", "mpc.q"], ["get", "mpc", "mpc.q"],
                     ["set", "mpc", "mpc.q", "1"]):
         assert build_parser().parse_args(["param", *command]).timeout == DISCOVERY_TIMEOUT_S
-    assert node_name("mpc") == node_name("/mpc") == "/mpc"
+    assert node_name("mpc") == node_name("/auv/mpc") == "/auv/mpc"     # relative: in the vehicle's default namespace
+    assert node_name("/mpc") == "/mpc"

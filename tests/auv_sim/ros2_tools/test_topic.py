@@ -28,7 +28,7 @@ def test_echo_prints_a_topic_as_yaml(short_mission, domain_id):
         graph.spin_until(lambda: echo.poll() is not None, 60.0)
     output, errors = echo.communicate(timeout=30)
     assert echo.returncode == 0, errors
-    assert "name: /guidance" in output and "key: active" in output and output.rstrip().endswith("---")
+    assert "name: /auv/guidance" in output and "key: active" in output and output.rstrip().endswith("---")
 
 
 @pytest.fixture

@@ -38,6 +38,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, LifecyclePublisher, TransitionCallbackReturn
 
 from auv_msgs_py.core.params import ConfigError
+from auv_msgs_py.ros.topics import VEHICLE_NAMESPACE, in_namespace
 
 # The node executables' argument (and the launcher's convention) that leaves a node unconfigured.
 UNCONFIGURED_ARGUMENT = "--unconfigured"
@@ -52,8 +53,9 @@ class ManagedNode(LifecycleNode):
     something to do there, `activate()`, `deactivate()` and `release()`.
     """
 
-    def __init__(self, node_name, **kwargs):
-        super().__init__(node_name, **kwargs)
+    def __init__(self, node_name, namespace=VEHICLE_NAMESPACE, **kwargs):
+        # The vehicle's namespace unless told otherwise (a `__ns` remapping in the ROS arguments overrides this too).
+        super().__init__(node_name, namespace=namespace, **kwargs)
         self._active = False
         self._configured_entities = None        # what existed before the configure, while configured
         self.configure_error = None             # why the last configure was refused (names the parameter)
@@ -76,6 +78,11 @@ class ManagedNode(LifecycleNode):
 
     def release(self):
         """Drop what configure built besides the entities (which are destroyed for it)."""
+
+    def topic_name(self, topic):
+        """`topic` (a name of auv_msgs_py.ros.topics, the default namespace's) as this node has it: in its namespace.
+        The full name its diagnostics, logs and graph queries use."""
+        return in_namespace(topic, self.get_namespace())
 
     def when_active(self, callback):
         """`callback` for a subscription or timer, run only while the node is active."""

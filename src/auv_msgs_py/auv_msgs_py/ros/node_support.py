@@ -24,7 +24,7 @@ from auv_msgs_py.ros.conversions import DROP_PREFIX, FIRST_DROP_KEY, HARDWARE_ID
 from auv_msgs_py.ros.lifecycle import UNCONFIGURED_ARGUMENT, bring_up, shut_down
 from auv_msgs_py.ros.parameters import default_parameters, describe, flatten, optional_parameters
 from auv_msgs_py.ros.qos import WRITER_QOS
-from auv_msgs_py.ros.topics import DIAGNOSTICS
+from auv_msgs_py.ros.topics import DIAGNOSTICS, in_namespace
 from auv_msgs_py.ros.wire import diagnostic_array_data
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
@@ -201,7 +201,9 @@ class ReaderGate:
     user's, `ros2 run`)."""
 
     def __init__(self, node, expected):
-        self._node, self._expected = node, dict(expected)
+        # Counted on the default namespace's names (auv_msgs_py.ros.topics), waited for in the node's.
+        self._node = node
+        self._expected = {in_namespace(topic, node.get_namespace()): count for topic, count in dict(expected).items()}
         self._open = not any(self._expected.values())
 
     @property

@@ -11,6 +11,7 @@ recorder, auv_sim.graph.foxglove_bridge); where tf2_msgs is importable the plant
 """
 
 import importlib
+import re
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import (
@@ -31,6 +32,14 @@ try:
 except ModuleNotFoundError:
     TFMessage = None
 
+# The vehicle's topics live in its namespace, the graph's global ones (/clock, /diagnostics, /tf, /tf_static,
+# /parameter_events) outside it. The names below are those of a vehicle in the default namespace, as a run records
+# them; a node creates its entities by their names relative to its namespace (`relative`), so that a node pushed
+# into another (`--ros-args -r __ns:=/auv2`, a launch file's namespace) reads and writes that namespace's topics,
+# by ROS 2's name resolution (design.ros2.org "Topic and Service name mapping to DDS": a relative name is
+# expanded with the node's namespace).
+VEHICLE_NAMESPACE = "/auv"
+NAMESPACE_PATTERN = re.compile(r"/|(/[A-Za-z_][A-Za-z0-9_]*)+")   # rcl's rule for a node's namespace
 ODOM = "/auv/odom"
 REFERENCE = "/auv/reference"
 WRENCH_CMD = "/auv/wrench_cmd"
@@ -138,6 +147,39 @@ TOPIC_DESCRIPTIONS = {
 }
 # State that a late joiner must still get (transient-local): the mission, its progress, its picture, the path flown.
 LATCHED_TOPICS = frozenset({WAYPOINTS, MISSION_STATUS, MARKERS, PATH_FLOWN})
+
+
+def relative(topic):
+    """The name a vehicle's node creates `topic` by: relative to its namespace ('/auv/odom' -> 'odom',
+    '/auv/navigation/odom' -> 'navigation/odom'); a global topic ('/clock', '/diagnostics') as it is.
+
+    >>> relative(ODOM), relative(NAVIGATION_ODOM), relative(CLOCK)
+    ('odom', 'navigation/odom', '/clock')
+    """
+    prefix = VEHICLE_NAMESPACE + "/"
+    return topic[len(prefix):] if topic.startswith(prefix) else topic
+
+
+def in_namespace(topic, namespace):
+    """`topic` (a name of the default namespace's, as above) as the vehicle in `namespace` has it; a global topic
+    as it is. ValueError for a namespace ROS 2 would refuse: not absolute, or a token not of letters, digits and
+    underscores (not starting with a digit).
+
+    >>> in_namespace(ODOM, "/auv2"), in_namespace(ODOM, "/fleet/auv1"), in_namespace(CLOCK, "/auv2")
+    ('/auv2/odom', '/fleet/auv1/odom', '/clock')
+    """
+    check_namespace(namespace)
+    name = relative(topic)
+    return name if name.startswith("/") else f"{namespace.rstrip('/')}/{name}"
+
+
+def check_namespace(namespace):
+    """`namespace` if ROS 2 accepts it as a node's namespace (absolute; tokens of [A-Za-z0-9_], none starting with
+    a digit, no empty token), else ValueError naming it."""
+    if not NAMESPACE_PATTERN.fullmatch(namespace):
+        raise ValueError(f"namespace {namespace!r}: expected an absolute ROS 2 namespace such as /auv2 (tokens of "
+                         "letters, digits and underscores, none starting with a digit)")
+    return namespace
 
 
 def type_name(message_class):

@@ -10,16 +10,16 @@ from auv_sim.cli.statuses import EXIT_COMPLETE
 
 
 def record_command(args):
-    from auv_sim.recording.bag import BagError, BagWriter
+    from auv_sim.recording.bag import BagError, BagWriter, namespace_data
     from auv_sim.recording.recorder import NODE_NAME
     from auv_sim.ros2_tools.bag import record
     from auv_sim.ros2_tools.topic import topic_name
     topics = [topic_name(topic, "TOPIC", NODE_NAME) for topic in args.topics]     # before the bag is made
     try:
-        bag = BagWriter(bag_directory(args.bag))
+        bag = BagWriter(bag_directory(args.bag), custom_data=namespace_data(args.namespace))
     except BagError as exc:
         raise ConfigError(f"--bag: {exc}") from exc
-    return record(bag, topics, args.domain_id)
+    return record(bag, topics, args.domain_id, args.namespace)
 
 
 def echo_command(args):

@@ -79,6 +79,15 @@ def _domain_id(text):
     return value
 
 
+def _namespace(text):
+    """--namespace: a ROS 2 namespace for the vehicle's nodes and topics, '/auv2' (or 'auv2', made absolute)."""
+    from auv_msgs_py.ros.topics import check_namespace
+    try:
+        return check_namespace(text if text.startswith("/") else "/" + text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _add_set_option(command, help_text):
     """--set KEY=VALUE, repeatable, into `args.set_options` (read by scenario_commands.set_options)."""
     command.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_options",
@@ -113,6 +122,8 @@ def build_parser():
     run.add_argument("--unconfigured", action="store_true",
                      help="leave every node unconfigured, for a lifecycle manager to configure and activate over "
                           "the lifecycle services (ros2 lifecycle set /plant configure ...); the run waits for them")
+    run.add_argument("--namespace", type=_namespace, default="/auv",
+                     help="ROS namespace of the vehicle's nodes and topics (default /auv: /auv/odom, /auv/mpc)")
     run.add_argument("--bag", help="bag name under bags/ (default: <preset>-<seed>-<time>)")
     run.add_argument("--no-record", action="store_true", help="do not record the run")
     run.add_argument("--foxglove", action="store_true", help="stream every topic live to the Foxglove app")
@@ -126,6 +137,8 @@ def build_parser():
     record.add_argument("topics", nargs="*", help="topics to record (default: every topic of the graph)")
     record.add_argument("--bag", required=True, help="bag directory to create (a name goes under bags/)")
     record.add_argument("--domain-id", type=_domain_id, help="ROS_DOMAIN_ID (default: the environment's)")
+    record.add_argument("--namespace", type=_namespace, default="/auv",
+                        help="the vehicle whose topics are recorded by default, its odometry making /tf (default /auv)")
     record.set_defaults(handler=record_command)
     echo = commands.add_parser("echo", help="print a topic's messages as YAML until Ctrl-C")
     echo.add_argument("topic")
@@ -217,7 +230,7 @@ def _add_param_arguments(tool, *positionals, node_required=True):
              "NAMES": "the parameters' dotted names (mpc.q sample_time_s)",
              "VALUE": "the value in YAML (0.5, '[5, 5, 5, 1, 1, 1]', true, a path)"}
     tool.add_argument("node", metavar="NODE", nargs=None if node_required else "?",
-                      help="the node: plant, guidance or mpc (or /mpc)")
+                      help="the node: plant, guidance or mpc (in the vehicle's namespace: /auv/mpc), or a full name")
     for name in positionals:
         tool.add_argument(name.lower(), metavar=name, nargs="+" if name == "NAMES" else None, help=helps[name])
     tool.add_argument("--domain-id", type=_domain_id, help="ROS_DOMAIN_ID (default: the environment's)")

@@ -132,18 +132,20 @@ def run_command(args):
         if not args.no_record:
             name = args.bag or f"{scenario.name}-{scenario.waves.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
             try:
-                bag = open_run_bag(bag_directory(name), scenario)
+                bag = open_run_bag(bag_directory(name), scenario, args.namespace)
             except BagError as exc:
                 if live is not None:
                     live.stop()
                 raise ConfigError(f"--bag: {exc}") from exc
         if args.unconfigured:
+            ns = args.namespace.rstrip("/")
             print("auv-sil: the nodes are unconfigured; the run starts once a lifecycle manager has configured and "
-                  "activated each of them (ros2 lifecycle set /plant configure, then activate; likewise /guidance, "
-                  "/mpc and, with navigation, /navigation)", file=sys.stderr)
+                  f"activated each of them (ros2 lifecycle set {ns}/plant configure, then activate; likewise "
+                  f"{ns}/guidance, {ns}/mpc and, with navigation, {ns}/navigation)", file=sys.stderr)
         try:
             log, _ = run_graph(scenario, processes=args.processes, domain_id=args.domain_id, progress=Progress(),
-                               bag=bag, stop=stop, live=live, unconfigured=args.unconfigured)
+                               bag=bag, stop=stop, live=live, unconfigured=args.unconfigured,
+                               namespace=args.namespace)
         except GraphFailure as exc:
             print(f"auv-sil: the graph failed: {exc}", file=sys.stderr)
             faults = exc.faults or Faults()

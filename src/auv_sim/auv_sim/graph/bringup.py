@@ -32,10 +32,19 @@ from auv_msgs_py.core.clock import sample_ns
 from auv_msgs_py.ros.dds import use_sil_dds
 from auv_msgs_py.ros.lifecycle import ManagedNode, bring_up, shut_down
 from auv_msgs_py.ros.shm import graph_domain, remove_stale_files
-from auv_msgs_py.ros.topics import DIAGNOSTICS, MISSION_STATUS, PARAMETER_EVENTS, TOPIC_TYPES, TRANSFORM_TOPICS
+from auv_msgs_py.ros.topics import (
+    DIAGNOSTICS,
+    MISSION_STATUS,
+    PARAMETER_EVENTS,
+    TOPIC_TYPES,
+    TRANSFORM_TOPICS,
+    VEHICLE_NAMESPACE,
+    check_namespace,
+    in_namespace,
+)
 from auv_sim.graph.failure import GraphFailure
 from auv_sim.graph.foxglove_bridge import FoxgloveBridge
-from auv_sim.graph.foxglove_parameters import FoxgloveParameters
+from auv_sim.graph.foxglove_parameters import FoxgloveParameters, graph_node_names
 from auv_sim.graph.monitor import Monitor, NewestSample
 from auv_sim.graph.node_parameters import expected_readers, graph_nodes, odometry_listeners, ros_parameters
 from auv_sim.graph.supervisor import Supervisor, exit_description
@@ -65,9 +74,10 @@ class Graph:
     """
 
     def __init__(self, scenario: Scenario, processes=False, domain_id=None, bag=None, live=None,
-                 unconfigured=False):
+                 unconfigured=False, namespace=VEHICLE_NAMESPACE):
         self.scenario = scenario
         self.unconfigured = unconfigured
+        self.namespace = check_namespace(namespace)
         navigation = scenario.navigation is not None and scenario.navigation.enabled
         # The plant holds t_0 until guidance, MPC, monitor, newest-sample reader (and recorder) all listen, and no
         # node answers before every reader of its streams listens (the streams are volatile: auv_msgs_py.ros.qos).
@@ -93,37 +103,43 @@ class Graph:
             rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
             # rclpy's C++ events executor: twice the speed of SingleThreadedExecutor here, same trajectory.
             self.executor = EventsExecutor(context=self.context)
-            self.monitor = self.add(Monitor, use_sim_time=True)
-            self.newest = NewestSample(context=self.context)      # never spun: read when asked
+            self.monitor = self.add(Monitor, use_sim_time=True, vehicle_namespace=namespace)
+            # Never spun: read when asked.
+            self.newest = NewestSample(context=self.context, vehicle_namespace=namespace)
             if bag is not None:
                 # With the transform tree (made from /auv/odom on any machine) and rclpy's /parameter_events:
                 # what was set on which node, and when (sim time).
-                self.recorder = self.attach(Recorder(bag, topics=(*TOPIC_TYPES, *TRANSFORM_TOPICS, PARAMETER_EVENTS),
+                topics = [in_namespace(t, namespace) for t in (*TOPIC_TYPES, *TRANSFORM_TOPICS, PARAMETER_EVENTS)]
+                self.recorder = self.attach(Recorder(bag, topics=topics, vehicle_namespace=namespace,
                                                      context=self.context, parameter_overrides=[
                                                          Parameter("use_sim_time", value=True)]))
             self.live = live            # a LiveServer, fed by the recorder's subscriptions, else by a bridge's
             if live is not None and self.recorder is not None:
-                self.recorder.listeners.append(live.log)
+                # The live view knows the vehicle's topics by their default-namespace names (its layout's).
+                names = {in_namespace(topic, namespace): topic for topic in (*TOPIC_TYPES, *TRANSFORM_TOPICS)}
+                self.recorder.listeners.append(lambda topic, data, at: live.log(names.get(topic, topic), data, at))
             elif live is not None:
-                self.attach(FoxgloveBridge(live, context=self.context))
+                self.attach(FoxgloveBridge(live, vehicle_namespace=namespace, context=self.context))
             if live is not None:        # its Parameters panel: the nodes' parameter services, recorded or not
-                self.attach(FoxgloveParameters(live, context=self.context))
+                self.attach(FoxgloveParameters(live, nodes=graph_node_names(namespace), context=self.context))
             if processes:
-                self.supervisor = Supervisor(self.parameters, domain_id, self._workdir.name, unconfigured)
+                self.supervisor = Supervisor(self.parameters, domain_id, self._workdir.name, unconfigured, namespace)
             else:
                 for executable, remaps in graph_nodes(navigation).items():
-                    self.add(NODE_CLASSES[executable], use_sim_time=executable != "plant_node", remaps=remaps)
+                    self.add(NODE_CLASSES[executable], use_sim_time=executable != "plant_node", remaps=remaps,
+                             namespace=namespace)
         except BaseException:
             self.close()
             raise
 
-    def add(self, node_class, use_sim_time=False, remaps=()):
-        """Create a node of `node_class` with the scenario's parameters and `remaps` ([(from, to)]), bring it up
-        if it is a managed node (unless the graph is `unconfigured`) and spin it."""
+    def add(self, node_class, use_sim_time=False, remaps=(), **kwargs):
+        """Create a node of `node_class` (given `kwargs`: a vehicle's node its `namespace`) with the scenario's
+        parameters and `remaps` ([(from, to)]), bring it up if it is a managed node (unless the graph is
+        `unconfigured`) and spin it."""
         parameters = {**self.parameters, "use_sim_time": use_sim_time}
         arguments = ["--ros-args", *(arg for old, new in remaps for arg in ("-r", f"{old}:={new}"))] if remaps else None
         node = node_class(context=self.context, cli_args=arguments,
-                          parameter_overrides=[Parameter(n, value=v) for n, v in parameters.items()])
+                          parameter_overrides=[Parameter(n, value=v) for n, v in parameters.items()], **kwargs)
         if isinstance(node, ManagedNode) and not self.unconfigured:
             try:
                 bring_up(node)
@@ -180,7 +196,8 @@ class Graph:
             return False
         if self.recorder is None:
             return True
-        return all(self.recorder.bag.count(topic) >= heard for topic, heard in self.monitor.heard.items())
+        return all(self.recorder.bag.count(in_namespace(topic, self.namespace)) >= heard
+                   for topic, heard in self.monitor.heard.items())
 
     def close(self):
         if self.live is not None:       # the live view ends with the graph
@@ -210,16 +227,17 @@ class Graph:
 
 
 def run_graph(scenario: Scenario, processes=False, domain_id=None, progress=None, bag=None, stop=None,
-              live=None, unconfigured=False):
+              live=None, unconfigured=False, namespace=VEHICLE_NAMESPACE):
     """Run the scenario through the ROS graph to mission complete, t_max, a plant that diverged
     or died, or a stop request (`stop`, a StopRequest: SIGINT, SIGTERM, SIGHUP); (RunLog, monitor).
 
     With `bag` (a BagWriter) every topic of the graph is recorded into it; it is
     finalized when the graph shuts down, whatever the outcome. With `live` (a
     foxglove_bridge.LiveServer) every topic streams to it; it stops with the graph. With `unconfigured`
-    the nodes wait for a lifecycle manager (module docstring).
+    the nodes wait for a lifecycle manager (module docstring). The vehicle's nodes and topics are in `namespace`
+    (auv_msgs_py.ros.topics; the trajectory is the same in any).
     """
-    with Graph(scenario, processes, domain_id, bag, live, unconfigured) as graph:
+    with Graph(scenario, processes, domain_id, bag, live, unconfigured, namespace) as graph:
         try:
             return _run_to_the_end(graph, progress, stop), graph.monitor
         finally:

@@ -36,7 +36,7 @@ from auv_msgs_py.core.frames import MAP_FRAME, ODOM_FRAME, ODOM_IN_MAP
 from auv_msgs_py.core.params import ConfigError
 from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.qos import listener_qos
-from auv_msgs_py.ros.topics import CLOCK, ODOM, TF, TOPIC_TYPES, type_name
+from auv_msgs_py.ros.topics import CLOCK, ODOM, TF, TOPIC_TYPES, VEHICLE_NAMESPACE, in_namespace, type_name
 from auv_msgs_py.ros.wire import Transform, later_clock, odometry_transform
 from auv_sim.graph.foxglove_parameter_updates import ParameterUpdates
 from auv_sim.graph.foxglove_parameters import ParameterListener
@@ -146,11 +146,14 @@ class FoxgloveBridge(Node):
     made of. The sim time is read from the raw /clock messages themselves (the
     newest seen), not from a use_sim_time clock, which would add a deserializing /clock
     subscription and a Time object per message for the same value.
+    The vehicle is the one in `vehicle_namespace`; the live view shows its topics under their default-namespace
+    names, those its layout draws.
     """
 
-    def __init__(self, server: LiveServer, **kwargs):
+    def __init__(self, server: LiveServer, vehicle_namespace=VEHICLE_NAMESPACE, **kwargs):
         super().__init__("foxglove_bridge", **kwargs)
         self.server = server
+        self._namespace = vehicle_namespace
         self._sim_time = 0
         self.forwarded = {}             # topic -> its subscription, while a client watches it
         self._subscribe(CLOCK)          # always: it gives the log times
@@ -160,7 +163,7 @@ class FoxgloveBridge(Node):
 
     def _subscribe(self, topic):
         self.forwarded[topic] = self.create_subscription(
-            TOPIC_TYPES[topic], topic, lambda data, t=topic: self._forward(t, data),
+            TOPIC_TYPES[topic], in_namespace(topic, self._namespace), lambda data, t=topic: self._forward(t, data),
             listener_qos(topic), raw=True)
 
     def _check_clients(self):

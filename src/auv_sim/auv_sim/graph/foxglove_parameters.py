@@ -37,15 +37,20 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import qos_profile_parameter_events
 
 from auv_msgs_py.ros.parameters import beyond_int64, declared_type_value
-from auv_msgs_py.ros.topics import PARAMETER_EVENTS
+from auv_msgs_py.ros.topics import PARAMETER_EVENTS, VEHICLE_NAMESPACE
 
-PARAMETER_NODES = ("plant", "guidance", "mpc")      # always asked (a warning status while one is not up)
+GRAPH_NODES = ("plant", "guidance", "mpc")          # always asked (a warning status while one is not up)
 PARAMETER_TIMEOUT_S = 5.0       # for one get or set request of a client, all its nodes together
 SERVICE_WAIT_S = 1.0            # for a node's parameter services to be discovered, within that
 DISCOVERY_PERIOD_S = 1.0        # how often the domain is looked at for more nodes with parameter services
-PARAMETER_SEPARATOR = "."       # "/mpc" + "." + "mpc.q": the ROS foxglove_bridge's naming
+PARAMETER_SEPARATOR = "."       # "/auv/mpc" + "." + "mpc.q": the ROS foxglove_bridge's naming
 LIST_PARAMETERS_SERVICE = "/list_parameters"    # every node with parameter services has "<node>/list_parameters"
 HIDDEN_PREFIX = "_"             # rcl's hidden nodes (`auv-sil param`'s client): not listed
+
+
+def graph_node_names(namespace=VEHICLE_NAMESPACE):
+    """The fully qualified names of the graph's nodes with parameters, for the vehicle in `namespace`."""
+    return tuple(f"{namespace.rstrip('/')}/{node}" for node in GRAPH_NODES)
 
 
 class ParameterRequestError(RuntimeError):
@@ -53,7 +58,7 @@ class ParameterRequestError(RuntimeError):
 
 
 def parameter_name(node, name):
-    """The name a Foxglove client knows a node's parameter by: "/mpc" and "mpc.q" give "/mpc.mpc.q"."""
+    """The name a Foxglove client knows a node's parameter by: "/auv/mpc" and "mpc.q" give "/auv/mpc.mpc.q"."""
     return f"{node}{PARAMETER_SEPARATOR}{name}"
 
 
@@ -61,7 +66,7 @@ def split_parameter_name(full_name):
     """(fully qualified node name, parameter name) of a client's parameter name, None if it names neither.
 
     The node's name ends at the first PARAMETER_SEPARATOR (ROS node names have none), as in the
-    ROS foxglove_bridge: "/mpc.mpc.q" is the parameter "mpc.q" of the node "/mpc".
+    ROS foxglove_bridge: "/auv/mpc.mpc.q" is the parameter "mpc.q" of the node "/auv/mpc".
     """
     node, separator, name = full_name.partition(PARAMETER_SEPARATOR)
     if not separator or not name or not node.startswith("/"):
@@ -206,19 +211,20 @@ class FoxgloveParameters(Node):
     server : LiveServer
         The live view whose clients ask; this node is its `parameters` until destroyed.
     nodes : sequence of str
-        The nodes (names in the root namespace) whose parameters are always asked for.
+        The nodes (fully qualified names; by default the graph's, in the vehicle's default namespace) whose
+        parameters are always asked for.
     timeout : float
         Wall time [s] for one client request, all its nodes together.
     **kwargs
         For rclpy.node.Node (context).
     """
 
-    def __init__(self, server, nodes=PARAMETER_NODES, timeout=PARAMETER_TIMEOUT_S, **kwargs):
+    def __init__(self, server, nodes=None, timeout=PARAMETER_TIMEOUT_S, **kwargs):
         super().__init__("foxglove_parameters", start_parameter_services=False, **kwargs)
         self.server = server
         self.timeout = timeout
         # Replaced whole when a node is found (the executor's thread), read once per request (the server's).
-        self._remotes = {f"/{node}": AsyncParameterClient(self, f"/{node}") for node in nodes}
+        self._remotes = {node: AsyncParameterClient(self, node) for node in nodes or graph_node_names()}
         self._lock = threading.Lock()       # one request at a time, whichever client and thread
         self.create_subscription(ParameterEvent, PARAMETER_EVENTS, self._on_parameter_event,
                                  qos_profile_parameter_events)

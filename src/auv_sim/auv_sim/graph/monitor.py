@@ -21,7 +21,15 @@ from rosgraph_msgs.msg import Clock
 from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.node_support import Diagnostics, StampGate
 from auv_msgs_py.ros.qos import listener_qos
-from auv_msgs_py.ros.topics import CLOCK, DIAGNOSTICS, MISSION_STATUS, ODOM, TOPIC_TYPES
+from auv_msgs_py.ros.topics import (
+    CLOCK,
+    DIAGNOSTICS,
+    MISSION_STATUS,
+    ODOM,
+    TOPIC_TYPES,
+    VEHICLE_NAMESPACE,
+    in_namespace,
+)
 from auv_msgs_py.ros.wire import later_clock, read_mission_status, read_odometry, read_stamp
 from auv_sim.recording.run_assembler import RunAssembler
 
@@ -46,13 +54,14 @@ class NewestSample(Node):
     never spun, it could not answer them (`auv-sil param list` and the live view's Parameters
     panel ask every node that has them)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, vehicle_namespace=VEHICLE_NAMESPACE, **kwargs):
         super().__init__("sil_newest_sample", start_parameter_services=False, **kwargs)
-        self._odometry = self.create_subscription(Odometry, ODOM, _never_called, NEWEST_QOS, raw=True)
+        self._odometry = self.create_subscription(Odometry, in_namespace(ODOM, vehicle_namespace), _never_called,
+                                                  NEWEST_QOS, raw=True)
         self._clock = self.create_subscription(Clock, CLOCK, _never_called, NEWEST_QOS, raw=True)
         self._clock_ns = 0              # the newest /clock: odometry far beyond it is nobody's sample
-        self._status = self.create_subscription(DiagnosticArray, MISSION_STATUS, _never_called, NEWEST_STATUS_QOS,
-                                                raw=True)
+        self._status = self.create_subscription(DiagnosticArray, in_namespace(MISSION_STATUS, vehicle_namespace),
+                                                _never_called, NEWEST_STATUS_QOS, raw=True)
         self.stamp = None               # the newest odometry stamp [ns]
         self.published_ns = 0           # when the plant last published it, a re-send included (system clock) [ns]
         self.eta = None                 # its pose (NED) [m, rad]
@@ -109,9 +118,10 @@ def _take_all(subscription, with_info=False):
 
 
 class Monitor(RunAssembler, Node):
-    """The bringup's listener: a RunAssembler fed by subscriptions."""
+    """The bringup's listener: a RunAssembler fed by subscriptions to the topics of the vehicle in
+    `vehicle_namespace` (each taken under its default-namespace name, as the assembler knows it)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, vehicle_namespace=VEHICLE_NAMESPACE, **kwargs):
         Node.__init__(self, "sil_monitor", **kwargs)
         RunAssembler.__init__(self)
         self._diagnostics = Diagnostics(self)
@@ -120,8 +130,8 @@ class Monitor(RunAssembler, Node):
         # Raw: the assembler reads the CDR bytes (auv_msgs_py.ros.wire); the mission's progress included,
         # every status, not the newest.
         for topic in self.topics:
-            self.create_subscription(TOPIC_TYPES[topic], topic, lambda data, t=topic: self._hear(t, data),
-                                     listener_qos(topic), raw=True)
+            self.create_subscription(TOPIC_TYPES[topic], in_namespace(topic, vehicle_namespace),
+                                     lambda data, t=topic: self._hear(t, data), listener_qos(topic), raw=True)
 
     def _hear(self, topic, data):
         self.heard[topic] += 1

@@ -25,6 +25,7 @@ from auv_msgs_py.ros.topics import (
     THRUST_CMD,
     WRENCH_APPLIED,
     WRENCH_CMD,
+    relative,
 )
 from auv_sim.recording.run_assembler import RunAssembler
 from auv_sim.sil.scenario import Scenario
@@ -47,14 +48,16 @@ def ros_parameters(scenario: Scenario):
 
 
 def graph_nodes(navigation):
-    """The graph's node executables, each with its remappings ([(from, to)] topic names).
+    """The graph's node executables, each with its remappings ([(from, to)] topic names relative to the vehicle's
+    namespace, so that they hold in any).
 
     With navigation (navigation.enabled) the navigation node joins the chain and guidance plans from
     the state the MPC node makes of its estimates (/auv/control/odom; auv_mpc.mpc_node), not from the
     plant's odometry: the plain loop's order (auv_sim.sil.simulation)."""
     if not navigation:
         return {"plant_node": [], "guidance_node": [], "mpc_node": []}
-    return {"plant_node": [], "navigation_node": [], "guidance_node": [(ODOM, CONTROL_ODOM)], "mpc_node": []}
+    return {"plant_node": [], "navigation_node": [], "guidance_node": [(relative(ODOM), relative(CONTROL_ODOM))],
+            "mpc_node": []}
 
 
 def odometry_listeners(navigation, recorded):

@@ -4,13 +4,15 @@ with the run's outcome (auv_sim.recording.bag.BagWriter's custom data, in metada
 import json
 import sys
 
-from auv_sim.recording.bag import BagWriter
+from auv_msgs_py.ros.topics import VEHICLE_NAMESPACE
+from auv_sim.recording.bag import BagWriter, namespace_data
 from auv_sim.sil.scenario import Scenario
 
 
-def open_run_bag(directory, scenario: Scenario):
+def open_run_bag(directory, scenario: Scenario, namespace=VEHICLE_NAMESPACE):
     """A bag for one run, its metadata holding what the report needs beyond the topics, and the
-    environment that made the run (sil.provenance), which the report made from the bag carries."""
+    environment that made the run (sil.provenance), which the report made from the bag carries; the vehicle's
+    `namespace`, where it is not the default, names the topics the report reads."""
     from auv_sim.sil.provenance import compact, environment
     limits = scenario.thrust_limits
     return BagWriter(directory, custom_data={
@@ -22,7 +24,7 @@ def open_run_bag(directory, scenario: Scenario):
         **({} if limits is None else {"thrust_limits": json.dumps([side.tolist() for side in limits])}),
         # The box the report draws the vehicle as (VehicleParameters.hull), from its vehicle file.
         "vehicle_hull_m": json.dumps(dict(zip(("center", "size"), scenario.vehicle.hull))),
-        "environment": compact(environment())})
+        **namespace_data(namespace), "environment": compact(environment())})
 
 
 def finish_run_bag(bag, log=None, failure=None):

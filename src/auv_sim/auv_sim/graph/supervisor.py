@@ -11,6 +11,7 @@ from pathlib import Path
 
 from auv_msgs_py.ros.dds import dds_environment
 from auv_msgs_py.ros.lifecycle import UNCONFIGURED_ARGUMENT
+from auv_msgs_py.ros.topics import VEHICLE_NAMESPACE
 from auv_sim.graph.failure import GraphFailure
 from auv_sim.graph.node_parameters import graph_nodes, write_parameter_file
 
@@ -49,13 +50,13 @@ class Supervisor:
     the node keeps and a respawned one carries on from. Each node process brings its node up itself
     (auv_msgs_py.ros.node_support.run_node: configure, activate), a respawned one too; with `unconfigured`
     every node is started with UNCONFIGURED_ARGUMENT, and waits for a lifecycle manager (a respawned one
-    again).
+    again). Every node is started in `namespace` (`-r __ns:=`), its vehicle's topics relative to it.
     """
 
     MAX_RESPAWNS = 100
     STOP_WAIT_S = 5.0           # after SIGINT, then again after SIGTERM, before SIGKILL
 
-    def __init__(self, parameters, domain_id, workdir, unconfigured=False):
+    def __init__(self, parameters, domain_id, workdir, unconfigured=False, namespace=VEHICLE_NAMESPACE):
         nodes = graph_nodes(parameters.get("navigation.enabled", False))
         self._workdir = Path(workdir)
         params_file = self._workdir / "parameters.yaml"
@@ -68,7 +69,7 @@ class Supervisor:
             sim_time = "false" if executable == "plant_node" else "true"
             self._commands[executable] = [_command(executable), *([UNCONFIGURED_ARGUMENT] if unconfigured else []),
                                           "--ros-args", "--params-file", str(params_file),
-                                          "-p", f"use_sim_time:={sim_time}",
+                                          "-p", f"use_sim_time:={sim_time}", "-r", f"__ns:={namespace}",
                                           *(arg for old, new in remaps for arg in ("-r", f"{old}:={new}"))]
         # Guidance keeps its mission's progress here, so that a respawned one carries on (auv_guidance.core.progress).
         self._commands["guidance_node"] += ["-p", f"guidance.progress_file:={self._workdir / GUIDANCE_PROGRESS_FILE}"]

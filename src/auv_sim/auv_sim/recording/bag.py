@@ -32,7 +32,7 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from auv_msgs_py.ros.topics import TF_MESSAGE_TYPE
+from auv_msgs_py.ros.topics import TF_MESSAGE_TYPE, VEHICLE_NAMESPACE
 
 ROS_DISTRO = "jazzy"
 METADATA_VERSION = 9        # rosbag2's metadata format in Jazzy
@@ -40,6 +40,7 @@ DELIMITER = "=" * 80 + "\n"
 METADATA_PERIOD_S = 1.0     # wall time between rewrites of metadata.yaml while recording
 ROSBAG2_METADATA = "rosbag2"  # the MCAP Metadata record rosbag2_storage_mcap writes, and its key
 SERIALIZED_METADATA_KEY = "serialized_metadata"
+NAMESPACE_KEY = "namespace"     # custom_data: the recorded vehicle's namespace, where it is not the default one
 BAGFILE_INFORMATION = "rosbag2_bagfile_information"     # metadata.yaml's one top-level key
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
               "int32", "uint32", "int64", "uint64", "string", "wstring"}
@@ -51,6 +52,17 @@ NOT_ON_PYPI = {
     TF_MESSAGE_TYPE: ("geometry_msgs/TransformStamped[] transforms\n",
                       "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"),
 }
+
+
+def namespace_data(namespace):
+    """custom_data naming the recorded vehicle's namespace: nothing for the default one (auv_msgs_py.ros.topics),
+    so that a bag of the default vehicle reads as every bag before namespaces did."""
+    return {} if namespace == VEHICLE_NAMESPACE else {NAMESPACE_KEY: namespace}
+
+
+def bag_namespace(custom_data):
+    """The namespace of the vehicle a bag recorded (namespace_data's)."""
+    return custom_data.get(NAMESPACE_KEY, VEHICLE_NAMESPACE)
 
 
 class BagError(OSError):

@@ -44,6 +44,8 @@ from auv_msgs_py.ros.topics import (
     TF_STATIC,
     TOPIC_TYPES,
     TRANSFORM_TOPICS,
+    VEHICLE_NAMESPACE,
+    in_namespace,
     message_class,
     type_name,
 )
@@ -55,17 +57,23 @@ NODE_NAME = "recorder"      # the recorder node's name, in the root namespace
 
 
 class Recorder(Node):
+    """Records `topics` (full names; by default every topic of the graph's vehicle in `vehicle_namespace`) into
+    `bag`; a topic of that vehicle's is read as the graph's own (its type and listener QoS, auv_msgs_py.ros.topics),
+    and its odometry makes the transform tree."""
 
-    def __init__(self, bag: BagWriter, topics=None, **kwargs):
+    def __init__(self, bag: BagWriter, topics=None, vehicle_namespace=VEHICLE_NAMESPACE, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self.bag = bag
         self.failure = None
-        self._wanted = list(topics) if topics else [*TOPIC_TYPES, *TRANSFORM_TOPICS]
+        self._wanted = (list(topics) if topics else
+                        [in_namespace(t, vehicle_namespace) for t in (*TOPIC_TYPES, *TRANSFORM_TOPICS)])
+        self._graph_topics = {in_namespace(topic, vehicle_namespace): topic for topic in TOPIC_TYPES}
+        self._odometry = in_namespace(ODOM, vehicle_namespace)
         self._subscribed = {}
         self._types = {}                # topic -> its type's name, for the bag once its first message comes
         # The transform topics made from /auv/odom (none when the odometry is not recorded: then they are
         # subscribed when discovery shows them, as any other topic).
-        self._transforms = [t for t in TRANSFORM_TOPICS if t in self._wanted] if ODOM in self._wanted else []
+        self._transforms = [t for t in TRANSFORM_TOPICS if t in self._wanted] if self._odometry in self._wanted else []
         self._static_written = False
         self._last_log_time = 0
         self._clock_taken = 0           # the newest time /clock carried, as this recorder took it
@@ -74,8 +82,9 @@ class Recorder(Node):
         self.listeners = []
         self._diagnostics = Diagnostics(self)
         for topic in self._wanted:
-            if topic in TOPIC_TYPES:
-                self._subscribe(topic, type_name(TOPIC_TYPES[topic]), listener_qos(topic))
+            if topic in self._graph_topics:
+                graph_topic = self._graph_topics[topic]
+                self._subscribe(topic, type_name(TOPIC_TYPES[graph_topic]), listener_qos(graph_topic))
             elif topic == PARAMETER_EVENTS:     # rclpy's, volatile: from the start, or a set mid-run is missed
                 self._subscribe(topic, PARAMETER_EVENTS_TYPE, listener_qos(topic))
         for topic in self._transforms:
@@ -110,7 +119,7 @@ class Recorder(Node):
         for listener in self.listeners:
             listener(topic, data, self._last_log_time)
         self._record(topic, data)
-        if topic == ODOM and self._transforms:
+        if topic == self._odometry and self._transforms:
             self._record_transforms(data)
 
     def _record_transforms(self, odometry):

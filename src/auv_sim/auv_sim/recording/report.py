@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from auv_msgs_py.core.frames import ned_to_enu, rotation_zyx
-from auv_msgs_py.ros.topics import MISSION_STATUS, TOPIC_TYPES, type_name
-from auv_sim.recording.bag import BagError, bag_file, read_messages, read_metadata
+from auv_msgs_py.ros.topics import MISSION_STATUS, TOPIC_TYPES, in_namespace, type_name
+from auv_sim.recording.bag import BagError, bag_file, bag_namespace, read_messages, read_metadata
 from auv_sim.recording.run_assembler import RunAssembler
 from auv_sim.sil.metrics import cross_track_errors, metrics_from_log
 from auv_sim.sil.provenance import describe, environment
@@ -46,12 +46,16 @@ def load_run(directory):
     custom = metadata.get("custom_data") or {}
     messages, _ = read_messages(bag_file(directory))
     run = RunAssembler()
-    expected = {topic: type_name(TOPIC_TYPES[topic]) for topic in RunAssembler.topics}
+    # The vehicle's topics as recorded (in its namespace), each read under the name the assembler knows it by.
+    namespace = bag_namespace(custom)
+    expected = {in_namespace(topic, namespace): (topic, type_name(TOPIC_TYPES[topic])) for topic in RunAssembler.topics}
+    status = in_namespace(MISSION_STATUS, namespace)
     for message in messages:
         # The CDR bytes as recorded, read as the live monitor reads them; a topic of another type is not ours.
-        if expected.get(message.topic) == message.type_name:
-            run.add(message.topic, message.data)
-        elif message.topic == MISSION_STATUS and message.type_name == UNSTAMPED_STATUS_TYPE:
+        topic, type_text = expected.get(message.topic, (None, None))
+        if type_text == message.type_name:
+            run.add(topic, message.data)
+        elif message.topic == status and message.type_name == UNSTAMPED_STATUS_TYPE:
             run.add_unstamped_progress(message.data)        # a bag recorded before the status had a header
     if not run.states or not run.progress:
         raise BagError(f"{directory}: no odometry or mission status recorded: nothing to report")

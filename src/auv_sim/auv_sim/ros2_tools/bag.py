@@ -32,7 +32,7 @@ from auv_msgs_py.core.params import ConfigError
 from auv_msgs_py.ros.conversions import time_msg
 from auv_msgs_py.ros.node_support import StopRequest, spin_until
 from auv_msgs_py.ros.qos import CLOCK_QOS
-from auv_msgs_py.ros.topics import CLOCK, PARAMETER_EVENTS, message_class
+from auv_msgs_py.ros.topics import CLOCK, PARAMETER_EVENTS, VEHICLE_NAMESPACE, message_class
 from auv_sim.recording.bag import BagError, bag_file, offered_durability, read_messages, read_metadata
 from auv_sim.recording.recorder import Recorder
 
@@ -50,11 +50,13 @@ PLAY_LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                               reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def record(bag, topics, domain_id=None):
-    """Record until Ctrl-C (or SIGTERM); returns the exit status."""
+def record(bag, topics, domain_id=None, namespace=VEHICLE_NAMESPACE):
+    """Record until Ctrl-C (or SIGTERM) `topics`, by default every topic of the vehicle in `namespace`; returns the
+    exit status."""
     stop = StopRequest()
     rclpy.init(domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
-    node = Recorder(bag, topics, parameter_overrides=[Parameter("use_sim_time", value=True)])
+    node = Recorder(bag, topics, vehicle_namespace=namespace,
+                    parameter_overrides=[Parameter("use_sim_time", value=True)])
     try:
         spin_until(node, stop)
     finally:

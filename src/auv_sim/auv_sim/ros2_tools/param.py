@@ -31,6 +31,7 @@ from rclpy.validate_node_name import validate_node_name
 
 from auv_msgs_py.core.params import ConfigError
 from auv_msgs_py.ros.dds import DISCOVERY_TIMEOUT_S, use_sil_dds
+from auv_msgs_py.ros.topics import VEHICLE_NAMESPACE
 from auv_sim.ros2_tools.param_text import parse_value
 
 CLIENT_NODE = "_auv_sil_param"      # the client's node, hidden (a leading underscore), + the process id
@@ -51,7 +52,7 @@ class Remote:
     Attributes
     ----------
     name : str
-        The node's fully qualified name ('/mpc').
+        The node's fully qualified name ('/auv/mpc').
     domain_id : int
         The ROS domain it was found on.
     timeout : float
@@ -75,19 +76,20 @@ def node_name(text):
     Parameters
     ----------
     text : str
-        'mpc' or '/mpc'; a relative name is in the root namespace, as the graph's nodes are.
+        '/auv/mpc', or a relative name, taken in the vehicle's default namespace, where the graph's nodes are
+        ('mpc' is '/auv/mpc'; `ros2 param` would take it in the root namespace, as '/mpc').
 
     Returns
     -------
     str
-        The fully qualified name ('/mpc').
+        The fully qualified name ('/auv/mpc').
 
     Raises
     ------
     ConfigError
         `text` is not a node name; the message names it, with rcl's reason.
     """
-    full = text if text.startswith("/") else f"/{text}"
+    full = text if text.startswith("/") else f"{VEHICLE_NAMESPACE}/{text}"
     namespace, _, name = full.rpartition("/")
     try:
         validate_namespace(namespace or "/")
@@ -223,7 +225,7 @@ def _wait_for(remote, local):
                            f"did not appear within {remote.timeout:g} s")
     raise NodeNotFound(f"no node {remote.name} on ROS domain {remote.domain_id} within {remote.timeout:g} s "
                        f"(is the graph running there? `auv-sil run --domain-id {remote.domain_id}`; "
-                       "its nodes are plant, guidance and mpc)")
+                       "its nodes are /auv/plant, /auv/guidance and /auv/mpc, in the vehicle's namespace)")
 
 
 def _answer(remote, future, request):
