@@ -34,6 +34,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
@@ -135,9 +136,12 @@ class GuidanceNode(ManagedNode):
         # Raw: odometry comes as its CDR bytes and the reference goes as bytes (auv_msgs_py.ros.wire).
         self.create_subscription(Odometry, relative(ODOM), self.when_active(self._on_odometry), INPUT_QOS, raw=True)
         self._unpaired = collections.deque(maxlen=PAIRING_MEMORY)   # (reader, digest, wall time [s]) handled
+        # A volatile writer (`ros2 topic pub`) matches only the second reader: the first says nothing of it, where
+        # rclpy would warn that its messages are never received (the second one takes them).
         self.create_subscription(Path, relative(WAYPOINTS),
                                  self.when_active(lambda data: self._on_path_copy("latched", data)),
-                                 LATCHED_QOS, raw=True)
+                                 LATCHED_QOS, raw=True,
+                                 event_callbacks=SubscriptionEventCallbacks(incompatible_qos=lambda event: None))
         self.create_subscription(Path, relative(WAYPOINTS),
                                  self.when_active(lambda data: self._on_path_copy("volatile", data)),
                                  TOOL_DEFAULT_QOS, raw=True)

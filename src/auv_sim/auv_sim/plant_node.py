@@ -21,6 +21,11 @@ the trajectory is the same as on an idle one.
 Free-running (`sil.lockstep: false`): the plant steps on a wall timer at
 `sil.real_time_factor`, holding the newest command (wall time is the point there); its first step
 waits for the expected listeners as the lockstep loop's does.
+Several vehicles on one graph (`sil.shared_clock`, lockstep: `auv-sil run --vehicles`) share one /clock, the
+launcher's (auv_sim.graph.shared_clock): each plant then announces the sample it holds on its vehicle's clock
+(/auv/clock in its namespace) instead, and publishes that sample (its state, then what the sample brought) only
+once /clock has reached it, so that every vehicle's nodes see the sim time they would see alone; at its run's
+end it announces the last time a Clock holds, and holds the others back no more.
 A vehicle with thrusters (`vehicle.actuators.kind: thrusters`) takes its command as thruster setpoints
 (/auv/thrust_cmd, a sensor_msgs/JointState of one thrust per thruster, named and ordered as the vehicle file
 lists them) in place of the wrench: the plant waits for those, applies them through its thrusters (each
@@ -65,7 +70,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 
-from auv_msgs_py.core.clock import sample_ns
+from auv_msgs_py.core.clock import LAST_TIME_NS, sample_ns
 from auv_msgs_py.core.compiled_integration import COMPILED
 from auv_msgs_py.core.frames import as_measured
 from auv_msgs_py.core.params import Section, SilParameters
@@ -75,7 +80,7 @@ from auv_msgs_py.ros.markers import PathTrail
 from auv_msgs_py.ros.navigation_messages import dvl_msg, handover_data, imu_msg, position_fix_msg, pressure_msg
 from auv_msgs_py.ros.node_support import OK, Diagnostics, ReaderGate, run_node
 from auv_msgs_py.ros.parameters import declare_sections
-from auv_msgs_py.ros.qos import CHAIN_WRITER_QOS, INPUT_QOS, TRANSFORM_WRITER_QOS, WRITER_QOS
+from auv_msgs_py.ros.qos import CHAIN_WRITER_QOS, INPUT_QOS, SHARED_CLOCK_QOS, TRANSFORM_WRITER_QOS, WRITER_QOS
 from auv_msgs_py.ros.topics import (
     CLOCK,
     CURRENT,
@@ -93,6 +98,7 @@ from auv_msgs_py.ros.topics import (
     TF_STATIC,
     THRUST_APPLIED,
     THRUST_CMD,
+    VEHICLE_CLOCK,
     WRENCH_APPLIED,
     WRENCH_CMD,
     TFMessage,
@@ -101,6 +107,7 @@ from auv_msgs_py.ros.topics import (
 from auv_msgs_py.ros.wire import (
     clock_data,
     current_data,
+    later_clock,
     odometry_data,
     odometry_transform_data,
     read_mission_status,
@@ -161,7 +168,16 @@ class PlantNode(ManagedNode):
         if self._world.sensor is not None:
             self._variances = config.odometry.variances_enu_flu()
             self._truth = self.create_lifecycle_publisher(Odometry, relative(GROUND_TRUTH), WRITER_QOS[GROUND_TRUTH])
-        self._clock = self.create_lifecycle_publisher(ClockMsg, CLOCK, WRITER_QOS[CLOCK])
+        # Its own clock, or with several vehicles on the graph's shared clock its vehicle's (module docstring).
+        self._shared_clock = self._sil.lockstep and self._sil.shared_clock
+        self._graph_time = None         # the shared /clock [ns], once heard
+        self._held = None               # a shared-clock plant's next sample, until /clock reaches it
+        if self._shared_clock:
+            self._clock = self.create_lifecycle_publisher(ClockMsg, relative(VEHICLE_CLOCK), WRITER_QOS[VEHICLE_CLOCK])
+            self.create_subscription(ClockMsg, CLOCK, self.when_active(self._on_graph_clock), SHARED_CLOCK_QOS,
+                                     raw=True)
+        else:
+            self._clock = self.create_lifecycle_publisher(ClockMsg, CLOCK, WRITER_QOS[CLOCK])
         self._applied = self.create_lifecycle_publisher(WrenchStamped, relative(WRENCH_APPLIED),
                                                         WRITER_QOS[WRENCH_APPLIED])
         # The command the loop waits for: the wrench, or with thrusters each thruster's setpoint (module docstring).
@@ -196,7 +212,7 @@ class PlantNode(ManagedNode):
         if TFMessage is None:
             self.get_logger().info(f"tf2_msgs is not importable (it is not on PyPI): {TF} and {TF_STATIC} are not "
                                    "published over DDS; the run's bag and the live view make them from "
-                                   f"{ODOM}")
+                                   f"{self.topic_name(ODOM)}")
         else:
             self._tf = self.create_lifecycle_publisher(TFMessage, TF, TRANSFORM_WRITER_QOS[TF])
             self._tf_static = self.create_lifecycle_publisher(TFMessage, TF_STATIC, TRANSFORM_WRITER_QOS[TF_STATIC])
@@ -216,6 +232,7 @@ class PlantNode(ManagedNode):
         self._k = 0
         self._loop_closed = False
         self._halted = None             # why the plant stopped integrating, if it did
+        self._published_once = False    # the sample held has been published (its state, at least once)
         self.ended = False              # the process may end (run_node): the run's end, with sil.exit_at_end
         self._fallbacks = 0
         self._stale = 0
@@ -239,7 +256,10 @@ class PlantNode(ManagedNode):
             self._tf_static.publish(static_transform_data(sample_ns(0, self._sample_time)))  # odom is map from t_0
         self._sample_started = time.monotonic()
         self._gone_since = None
-        self._publish_state()
+        if self._held is None:
+            self._publish_state()
+        else:
+            self._publish_released()
 
     def release(self):
         self._world = self._plant = self._measured = self._command = None
@@ -253,11 +273,41 @@ class PlantNode(ManagedNode):
         stream) has matched."""
         return self._odom.get_subscription_count() >= self._sil.min_subscribers and self._readers.open
 
+    def _released(self):
+        """Whether the sample held may be published, its clock published: on its own clock /clock, at once; on the
+        shared clock its vehicle's (announced again at each re-send), and once the graph's /clock has reached it."""
+        self._clock.publish(clock_data(self.stamp))
+        if not self._shared_clock:
+            return True
+        self._last_sent = time.monotonic()      # announced: the watchdog announces again after sil.resend_period_s
+        return self._graph_time is not None and self._graph_time >= self.stamp
+
+    def _on_graph_clock(self, data):
+        self._graph_time = later_clock(self._graph_time or 0, data)
+        self._publish_released()
+
+    def _publish_released(self):
+        """On the shared clock, once /clock has reached the sample held: its report (the sample integrated and
+        held), or its state (t_0, not yet published)."""
+        if self._graph_time is None or self._graph_time < self.stamp or self._halted:
+            return
+        if self._held is not None:
+            sample, stamp = self._held
+            self._held = None
+            self._report(sample, stamp)
+        elif not self._published_once:
+            self._publish_sample()
+
     def _publish_state(self):
+        """The state of the sample held (/clock first, on its own clock), once it is released (_released)."""
+        if self._released():
+            self._publish_sample()
+
+    def _publish_sample(self):
         # Serialized here, not built as message objects (auv_msgs_py.ros.wire): the plant's share of the loop.
+        self._published_once = True
         self._announced = self._announced or self._listened_to()
         stamp = self.stamp
-        self._clock.publish(clock_data(stamp))
         if self._world.sensor is None:
             odometry = odometry_data(self._plant.eta, self._plant.nu, stamp)
             self._odom.publish(odometry)
@@ -304,7 +354,10 @@ class PlantNode(ManagedNode):
         self._release()
 
     def _release(self):
-        """With sil.exit_at_end, let the process end (run_node) once every reader has acknowledged what was sent."""
+        """The run's end: on the shared clock, the vehicle holds it back no more (it announces the last time); with
+        sil.exit_at_end, let the process end (run_node) once every reader has acknowledged what was sent."""
+        if self._shared_clock:
+            self._clock.publish(clock_data(LAST_TIME_NS))
         if self._sil.exit_at_end:
             for publisher in self.publishers:
                 publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
@@ -382,7 +435,8 @@ class PlantNode(ManagedNode):
         return {"sample": self._k, "fallbacks": self._fallbacks, "stale_commands": self._stale}
 
     def _step(self, command):
-        """Integrate one sample under `command`: tau (FRD [N, N m]), or with thrusters each one's thrust [N]."""
+        """Integrate one sample under `command`: tau (FRD [N, N m]), or with thrusters each one's thrust [N]; then
+        report it (on the shared clock once /clock has reached the new sample)."""
         stamp = self.stamp
         sample = self._world.step(command) if self._thruster_names is None else self._world.step(None, command)
         if sample.diverged:
@@ -397,7 +451,16 @@ class PlantNode(ManagedNode):
         if self._handover is not None:
             self._handover = handover_data(self.stamp, [(self._measurements[type(measurement)][2], measurement.stamp_ns)
                                                         for measurement in sample.measurements])
-        self._publish_state()
+        self._published_once = False
+        if self._released():
+            self._report(sample, stamp)
+        else:
+            self._held = (sample, stamp)
+
+    def _report(self, sample, stamp):
+        """The new state (its clock published already), then what the sample (which began at `stamp`) brought and
+        applied."""
+        self._publish_sample()
         for measurement in sample.measurements:
             publisher, build, _ = self._measurements[type(measurement)]
             publisher.publish(build(measurement))

@@ -187,7 +187,7 @@ def test_plant_survives_a_dead_mpc_and_the_loop_recovers(short_mission, domain_i
     with Graph(scenario, domain_id=domain_id) as graph:
         monitor = graph.monitor
         assert graph.spin_until(lambda: (monitor.latest_stamp or 0) >= 3e9, 60.0)
-        graph.remove("mpc")
+        graph.remove("/auv/mpc")
         died_at = monitor.latest_stamp
 
         def fallbacks():

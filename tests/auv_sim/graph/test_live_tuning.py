@@ -123,8 +123,8 @@ def test_a_scheduled_change_is_set_on_the_nodes_parameters_and_announced(tmp_pat
     with Graph(scenario, domain_id=domain_id, bag=bag) as graph:
         log = _run_to_the_end(graph, None, None)
         finish_run_bag(bag, log)
-        assert list(graph.nodes["mpc"].get_parameter("mpc.q").value) == NEW_Q
-        assert graph.nodes["guidance"].get_parameter("guidance.circle_of_acceptance_m").value == 1.5
+        assert list(graph.nodes["/auv/mpc"].get_parameter("mpc.q").value) == NEW_Q
+        assert graph.nodes["/auv/guidance"].get_parameter("guidance.circle_of_acceptance_m").value == 1.5
     with AnyReader([tmp_path / "bag"]) as reader:
         connections = [c for c in reader.connections if c.topic == "/parameter_events"]
         events = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]

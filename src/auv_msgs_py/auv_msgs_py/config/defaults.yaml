@@ -194,3 +194,4 @@
       expected_readers: ''
       tuning_file: ''
       exit_at_end: false
+      shared_clock: false

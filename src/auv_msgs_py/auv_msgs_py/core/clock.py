@@ -7,6 +7,8 @@ given as plain integers, and auv_msgs_py.ros.conversions builds the message from
 """
 
 NANOSECONDS_PER_SECOND = 1_000_000_000
+# The last time builtin_interfaces/Time holds (its sec is an int32): "no longer holding the clock back".
+LAST_TIME_NS = (2**31 - 1) * NANOSECONDS_PER_SECOND
 
 
 def sample_ns(k, sample_time):

@@ -285,6 +285,7 @@ class SilParameters:
     # "commanded": the authors' velocity overwrite (schema `sil.velocity_feedback`), plain loop only
     velocity_feedback: str = "measured"
     exit_at_end: bool = False          # the plant node ends its process at the run's end, instead of idling
+    shared_clock: bool = False         # lockstep: /clock is the graph's, shared by several vehicles' plants
 
     @classmethod
     def from_section(cls, section: Section):
@@ -299,6 +300,7 @@ class SilParameters:
             tuning_file=section.text("tuning_file"),
             velocity_feedback=section.text("velocity_feedback"),
             exit_at_end=section.flag("exit_at_end"),
+            shared_clock=section.flag("shared_clock"),
         )
         section.finish()
         return params

@@ -418,6 +418,10 @@ PARAMETERS = {
     "sil.exit_at_end": Declared("flag", "the plant node ends its process at the run's end (mission complete or "
                                 "simulation.t_max_s), where it stops integrating, instead of idling there: "
                                 "`ros2 launch auv_sim sil.launch.py` then ends with it"),
+    "sil.shared_clock": Declared("flag", "lockstep: the plant announces its vehicle's sample time on its own clock "
+                                 "topic instead of /clock, and publishes each sample once the graph's /clock has "
+                                 "reached it (several vehicles on one clock: `auv-sil run --vehicles`, "
+                                 "auv_sim.graph.shared_clock); false: the plant owns /clock"),
 }
 
 

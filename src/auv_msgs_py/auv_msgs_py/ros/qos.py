@@ -84,6 +84,10 @@ COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
 # rclcpp's ClockQoS (rosbag2's player offers /clock with it; rclpy's TimeSource reads best effort, depth 1).
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+# The graph's shared clock (several vehicles, sil.shared_clock) and each plant's reader of it: reliable, since a
+# plant publishes its next sample only once /clock has reached it; what a best-effort TimeSource reads all the same.
+SHARED_CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                              reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 # The mission's progress: every status for a listener that lags, the progress so far for a late joiner.
 PROGRESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
                           reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -135,6 +139,8 @@ WRITER_QOS = {
     topics.CONTROL_ODOM: STREAM_QOS,
     # A thruster vehicle's command is the MPC's command like the wrench; what its thrusters delivered a stream.
     topics.THRUST_CMD: COMMAND_QOS, topics.THRUST_APPLIED: STREAM_QOS,
+    # A plant's announcement of its sample to the shared clock: none may be lost, or the graph's time stops.
+    topics.VEHICLE_CLOCK: STREAM_QOS,
 }
 # In the navigation chain the plant's measurements are the navigation node's replay (module docstring).
 CHAIN_WRITER_QOS = {**WRITER_QOS, topics.IMU: CHAIN_QOS, topics.DVL: CHAIN_QOS, topics.PRESSURE: CHAIN_QOS,

@@ -52,6 +52,8 @@ WAYPOINTS = "/auv/waypoints"
 MISSION_STATUS = "/auv/mission_status"
 DIAGNOSTICS = "/diagnostics"
 CLOCK = "/clock"
+# The vehicle's own sample time, in place of /clock where several vehicles share the graph's clock (sil.shared_clock).
+VEHICLE_CLOCK = "/auv/clock"
 MARKERS = "/auv/markers"                   # the mission drawn for a 3-D panel (auv_msgs_py.ros.markers)
 PATH_FLOWN = "/auv/path"                   # the path flown so far, decimated
 CURRENT = "/auv/current"                   # the ocean current the plant applies (when there is one)
@@ -93,7 +95,7 @@ TOPIC_TYPES = {ODOM: Odometry, REFERENCE: PoseStamped, WRENCH_CMD: WrenchStamped
                IMU: Imu, DVL: TwistWithCovarianceStamped, PRESSURE: FluidPressure,
                POSITION_FIX: PoseWithCovarianceStamped, NAVIGATION_ODOM: Odometry, SENSOR_HANDOVER: DiagnosticArray,
                NAVIGATION_EPOCH: TimeReference, CONTROL_ODOM: Odometry, THRUST_CMD: JointState,
-               THRUST_APPLIED: JointState}
+               THRUST_APPLIED: JointState, VEHICLE_CLOCK: Clock}
 # What each topic carries, who publishes it and in which frame (auv_msgs_py.core.frames): the
 # documentation's topic reference is generated from this table and the two above.
 TOPIC_DESCRIPTIONS = {
@@ -116,7 +118,11 @@ TOPIC_DESCRIPTIONS = {
     MISSION_STATUS: "guidance: the mission's progress at the sample of header.stamp, one status of key/value pairs: "
                     "the active waypoint, waypoints reached with their stamps, the active leg, complete or not",
     DIAGNOSTICS: "every node: its health, and one ERROR status per fault event",
-    CLOCK: "plant: the sim time every node runs on (use_sim_time)",
+    CLOCK: "plant: the sim time every node runs on (use_sim_time); with several vehicles (sil.shared_clock) the "
+           "launcher's shared clock: the earliest sample a vehicle still running holds",
+    VEHICLE_CLOCK: "plant (sil.shared_clock): the sample it holds, announced for the graph's shared clock, which it "
+                   "waits to reach it before it publishes the sample; at its run's end the last time a Clock holds "
+                   "(it holds the shared clock back no more)",
     MARKERS: "guidance: the mission drawn for a 3-D panel (waypoints, spheres of acceptance, legs)",
     PATH_FLOWN: "plant: the path flown so far, one pose per second of sim time",
     CURRENT: "plant: the ocean current it applies, map ENU (published only when there is one)",

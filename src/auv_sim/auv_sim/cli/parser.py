@@ -30,6 +30,7 @@ from auv_sim.cli.statuses import EXIT_BAD_INPUT, EXIT_COMPLETE, EXIT_STATUSES
 from auv_sim.sil.provenance import checkout, environment
 
 MAX_DOMAIN_ID = 232         # the largest ROS_DOMAIN_ID Fast DDS maps to ports
+MAX_VEHICLES = 16           # --vehicles: one process flies them all on one executor
 
 
 class _Parser(argparse.ArgumentParser):
@@ -79,6 +80,17 @@ def _domain_id(text):
     return value
 
 
+def _vehicle_count(text):
+    """--vehicles: how many vehicles fly in the graph, 1 to MAX_VEHICLES."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or not 1 <= value <= MAX_VEHICLES:
+        raise argparse.ArgumentTypeError(f"expected 1..{MAX_VEHICLES} vehicles, got {text!r}")
+    return value
+
+
 def _namespace(text):
     """--namespace: a ROS 2 namespace for the vehicle's nodes and topics, '/auv2' (or 'auv2', made absolute)."""
     from auv_msgs_py.ros.topics import check_namespace
@@ -121,9 +133,17 @@ def build_parser():
     run.add_argument("--domain-id", type=_domain_id, help="ROS_DOMAIN_ID of the graph (default: the environment's)")
     run.add_argument("--unconfigured", action="store_true",
                      help="leave every node unconfigured, for a lifecycle manager to configure and activate over "
-                          "the lifecycle services (ros2 lifecycle set /plant configure ...); the run waits for them")
+                          "the lifecycle services (ros2 lifecycle set /auv/plant configure ...); the run waits for "
+                          "them")
     run.add_argument("--namespace", type=_namespace, default="/auv",
                      help="ROS namespace of the vehicle's nodes and topics (default /auv: /auv/odom, /auv/mpc)")
+    run.add_argument("--vehicles", type=_vehicle_count, default=1,
+                     help="fly this many vehicles in one graph and one bag, on one shared clock, in the namespaces "
+                          "--namespace + 1, 2, ... (/auv1, /auv2); vehicle i's wave seed is the seed + i - 1 "
+                          "(in-process only)")
+    run.add_argument("--vehicle-set", action="append", default=[], metavar="I:KEY=VALUE", dest="vehicle_sets",
+                     help="with --vehicles, override one parameter of vehicle I only (2:guidance.mission_file="
+                          "missions/x.yaml); repeatable, applied after --set")
     run.add_argument("--bag", help="bag name under bags/ (default: <preset>-<seed>-<time>)")
     run.add_argument("--no-record", action="store_true", help="do not record the run")
     run.add_argument("--foxglove", action="store_true", help="stream every topic live to the Foxglove app")

@@ -121,6 +121,8 @@ def run_command(args):
     from auv_sim.graph.run_bag import finish_run_bag, open_run_bag
     from auv_sim.recording.bag import BagError
     from auv_sim.recording.report import make_report
+    if args.vehicles > 1 or args.vehicle_sets:
+        return _run_fleet(args)
     scenario = _scenario(args)
     if reason := scenario.plain_loop_only():
         raise ConfigError(reason)
@@ -167,6 +169,95 @@ def run_command(args):
         return status
 
 
+def fleet_scenarios(args):
+    """--vehicles: [(namespace, Scenario)] of each vehicle: the options' scenario, vehicle i's wave seed the seed
+    + i - 1 and its --vehicle-set overrides on top, in the namespace --namespace + i."""
+    if args.vehicles < 2:
+        raise ConfigError(f"--vehicle-set: needs --vehicles 2 or more, got --vehicles {args.vehicles}")
+    for option, given in (("--processes", args.processes), ("--unconfigured", args.unconfigured),
+                          ("--foxglove", args.foxglove)):
+        if given:
+            raise ConfigError(f"{option}: several vehicles (--vehicles {args.vehicles}) fly in-process, brought up "
+                              "by the launcher, without a live view")
+    own = {i: {} for i in range(1, args.vehicles + 1)}
+    for text in args.vehicle_sets:
+        index, separator, setting = text.partition(":")
+        if not separator or not index.isdigit() or int(index) not in own:
+            raise ConfigError(f"--vehicle-set {text!r}: expected I:KEY=VALUE with I a vehicle, 1..{args.vehicles}")
+        key, value = parse_set_option(setting)
+        own[int(index)][key] = value
+    length = load_scenario(args.preset).vehicle.length if args.rho_c is not None else None
+    common = scenario_overrides(args, length)
+    seed = args.seed if args.seed is not None else load_scenario(args.preset, common).waves.seed
+    vehicles = []
+    for i, settings in own.items():
+        overrides = deep_merge(deep_merge(json.loads(json.dumps(common)), {"waves": {"seed": seed + i - 1}}),
+                               nest(settings))
+        try:
+            scenario = load_scenario(args.preset, overrides)
+        except ConfigError as exc:
+            raise ConfigError(f"vehicle {i}: {exc}") from exc
+        if reason := scenario.plain_loop_only():
+            raise ConfigError(f"vehicle {i}: {reason}")
+        vehicles.append((f"{args.namespace.rstrip('/')}{i}", scenario))
+    return vehicles
+
+
+def _run_fleet(args):
+    """`auv-sil run --vehicles N`: every vehicle in one graph and one bag, each one's outcome printed (with --json
+    {namespace: metrics}); the exit status the worst of theirs (the highest)."""
+    from auv_msgs_py.ros.node_support import StopRequest
+    from auv_sim.graph.bringup import run_fleet
+    from auv_sim.graph.failure import GraphFailure
+    from auv_sim.graph.run_bag import finish_run_bag, open_fleet_bag
+    from auv_sim.recording.bag import BagError
+    from auv_sim.recording.report import make_report, vehicle_directory
+    vehicles = fleet_scenarios(args)
+    if args.json:
+        check_writable(args.json, "--json")
+    with StopRequest() as stop:
+        bag = None
+        if not args.no_record:
+            first = vehicles[0][1]
+            name = args.bag or f"{first.name}-{first.waves.seed}-x{len(vehicles)}-{time.strftime('%Y%m%d-%H%M%S')}"
+            try:
+                bag = open_fleet_bag(bag_directory(name), vehicles)
+            except BagError as exc:
+                raise ConfigError(f"--bag: {exc}") from exc
+        try:
+            outcomes = run_fleet(vehicles, domain_id=args.domain_id, bag=bag, stop=stop)
+        except GraphFailure as exc:
+            print(f"auv-sil: the graph failed: {exc}", file=sys.stderr)
+            if bag is not None:
+                for namespace, _ in vehicles:
+                    finish_run_bag(bag, failure=str(exc), namespace=namespace)
+            return EXIT_SIGNAL_BASE + stop.signal if stop.signal else EXIT_INCOMPLETE
+        statuses, everything = [], {}
+        for (namespace, scenario), (log, _) in zip(vehicles, outcomes):
+            if log.fault:
+                print(f"auv-sil: {namespace}: {log.fault}", file=sys.stderr)
+            metrics = metrics_from_log(log)
+            reason = failure_reason(log, scenario.mission)
+            if reason:
+                metrics["failure"] = reason
+            everything[namespace] = metrics
+            outcome = ("MISSION NOT COMPLETE" if not log.complete else
+                       "mission complete WITH FAULTS" if log.faults.total else "mission complete")
+            print(f"{namespace} ({scenario.name}, seed {scenario.waves.seed}): {outcome}")
+            print(format_metrics(metrics))
+            print(f"  {'faults':24s} {log.faults.summary()}")
+            statuses.append(exit_status(log))
+            if bag is not None:
+                finish_run_bag(bag, log=log, failure=reason, namespace=namespace)
+        if args.json:
+            args.json.write_text(json.dumps(everything, indent=2) + "\n")
+        if bag is not None:
+            make_report(bag.directory)
+            reports = ", ".join(str(bag.directory / vehicle_directory(ns) / "report.md") for ns, _ in vehicles)
+            print(f"recorded {bag.message_count} messages to {bag.directory}; reports: {reports}")
+        return max(statuses)
+
+
 def _live_server(args):
     """With --foxglove, the live view's server, started before the run so that a taken port stops it first."""
     if not args.foxglove:
@@ -181,13 +272,17 @@ def _live_server(args):
 
 def report_command(args):
     from auv_sim.recording.bag import BagError
-    from auv_sim.recording.report import make_report
+    from auv_sim.recording.report import make_report, vehicle_directory
     try:
-        metrics = make_report(args.bag)
+        made = make_report(args.bag)
     except BagError as exc:
         raise ConfigError(str(exc)) from exc
-    print(f"{args.bag}: report.md, metrics.json and figures written")
-    print(format_metrics(metrics))
-    counted = [f"{kind} {entry['count']}" for kind, entry in metrics["faults"].items() if entry["count"]]
-    print(f"  {'faults':24s} {', '.join(counted) or 'none'}")
+    # A bag of several vehicles gives each one's report in a directory of its own.
+    reports = {None: made} if "faults" in made else made
+    for namespace, metrics in reports.items():
+        where = args.bag if namespace is None else args.bag / vehicle_directory(namespace)
+        print(f"{where}: report.md, metrics.json and figures written")
+        print(format_metrics(metrics))
+        counted = [f"{kind} {entry['count']}" for kind, entry in metrics["faults"].items() if entry["count"]]
+        print(f"  {'faults':24s} {', '.join(counted) or 'none'}")
     return EXIT_COMPLETE

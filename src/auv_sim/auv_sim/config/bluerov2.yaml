@@ -246,3 +246,4 @@
       expected_readers: ''             # the readers a node's streams wait for (`auv-sil run` counts them)
       tuning_file: ''                  # for a respawned MPC or guidance (`auv-sil run --processes` names one)
       exit_at_end: false               # the plant node idles at the run's end (true: its process ends; sil.launch.py)
+      shared_clock: false              # the plant owns /clock (true: several vehicles on one, auv-sil run --vehicles)

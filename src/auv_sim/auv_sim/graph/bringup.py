@@ -19,6 +19,7 @@ import signal
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 
 import rclpy
 from rclpy.experimental import EventsExecutor
@@ -47,6 +48,7 @@ from auv_sim.graph.foxglove_bridge import FoxgloveBridge
 from auv_sim.graph.foxglove_parameters import FoxgloveParameters, graph_node_names
 from auv_sim.graph.monitor import Monitor, NewestSample
 from auv_sim.graph.node_parameters import expected_readers, graph_nodes, odometry_listeners, ros_parameters
+from auv_sim.graph.shared_clock import SharedClock
 from auv_sim.graph.supervisor import Supervisor, exit_description
 from auv_sim.plant_node import PlantNode
 from auv_sim.recording.recorder import Recorder
@@ -66,6 +68,33 @@ SETTLE_LIMIT_S = 120.0
 SETTLE_IGNORED = (DIAGNOSTICS, MISSION_STATUS)
 
 
+@dataclass
+class GraphVehicle:
+    """One vehicle of a graph: its namespace and scenario, the parameters its nodes get, and the launcher's
+    monitor and newest-sample reader of its topics."""
+
+    namespace: str
+    scenario: Scenario
+    parameters: dict = None
+    monitor: Monitor = None
+    newest: NewestSample = None
+
+
+def _vehicle_parameters(scenario, recorded, shared_clock):
+    """The parameters a vehicle's nodes get: its scenario's, and the readers its writers wait for.
+
+    The plant holds t_0 until guidance, MPC, monitor, newest-sample reader (and recorder) all listen, and no
+    node answers before every reader of its streams listens (the streams are volatile: auv_msgs_py.ros.qos).
+    Beside other vehicles, its plant is on the graph's shared clock."""
+    navigation = scenario.navigation is not None and scenario.navigation.enabled
+    return {**ros_parameters(scenario),
+            "sil.min_subscribers": odometry_listeners(navigation, recorded=recorded),
+            "sil.expected_readers": expected_readers(navigation, recorded=recorded,
+                                                     thrusters=scenario.thrust_limits is not None,
+                                                     telemetry=scenario.controller.thruster_telemetry),
+            **({"sil.shared_clock": True} if shared_clock else {})}
+
+
 class Graph:
     """A running SIL graph: the nodes (in-process or as processes), a monitor, one executor.
 
@@ -74,18 +103,18 @@ class Graph:
     """
 
     def __init__(self, scenario: Scenario, processes=False, domain_id=None, bag=None, live=None,
-                 unconfigured=False, namespace=VEHICLE_NAMESPACE):
-        self.scenario = scenario
+                 unconfigured=False, namespace=VEHICLE_NAMESPACE, more=()):
+        self.vehicles = [GraphVehicle(check_namespace(ns), sc) for ns, sc in ((namespace, scenario), *more)]
+        if len({vehicle.namespace for vehicle in self.vehicles}) < len(self.vehicles):
+            raise ValueError("each vehicle of a graph needs a namespace of its own")
+        fleet = len(self.vehicles) > 1
+        if fleet and (processes or unconfigured or live is not None):
+            raise ValueError("several vehicles fly in-process only, brought up by the launcher, without a live view")
+        self.scenario, self.namespace = scenario, namespace
         self.unconfigured = unconfigured
-        self.namespace = check_namespace(namespace)
-        navigation = scenario.navigation is not None and scenario.navigation.enabled
-        # The plant holds t_0 until guidance, MPC, monitor, newest-sample reader (and recorder) all listen, and no
-        # node answers before every reader of its streams listens (the streams are volatile: auv_msgs_py.ros.qos).
-        self.parameters = {**ros_parameters(scenario),
-                           "sil.min_subscribers": odometry_listeners(navigation, recorded=bag is not None),
-                           "sil.expected_readers": expected_readers(
-                               navigation, recorded=bag is not None, thrusters=scenario.thrust_limits is not None,
-                               telemetry=scenario.controller.thruster_telemetry)}
+        for vehicle in self.vehicles:
+            vehicle.parameters = _vehicle_parameters(vehicle.scenario, recorded=bag is not None, shared_clock=fleet)
+        self.parameters = self.vehicles[0].parameters
         self.recorder = self.live = None
         self.supervisor = None
         self.context = rclpy.Context()
@@ -103,16 +132,24 @@ class Graph:
             rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
             # rclpy's C++ events executor: twice the speed of SingleThreadedExecutor here, same trajectory.
             self.executor = EventsExecutor(context=self.context)
-            self.monitor = self.add(Monitor, use_sim_time=True, vehicle_namespace=namespace)
-            # Never spun: read when asked.
-            self.newest = NewestSample(context=self.context, vehicle_namespace=namespace)
+            for vehicle in self.vehicles:
+                # Alone, in the root namespace (/sil_monitor); beside others, each in its vehicle's.
+                where = {"namespace": vehicle.namespace} if fleet else {}
+                vehicle.monitor = self.add(Monitor, vehicle, use_sim_time=True, vehicle_namespace=vehicle.namespace,
+                                           **where)
+                # Never spun: read when asked.
+                vehicle.newest = NewestSample(context=self.context, vehicle_namespace=vehicle.namespace, **where)
+            self.monitor, self.newest = self.vehicles[0].monitor, self.vehicles[0].newest
+            if fleet:                   # one /clock for them all (auv_sim.graph.shared_clock)
+                self.attach(SharedClock([vehicle.namespace for vehicle in self.vehicles], context=self.context))
             if bag is not None:
                 # With the transform tree (made from /auv/odom on any machine) and rclpy's /parameter_events:
                 # what was set on which node, and when (sim time).
-                topics = [in_namespace(t, namespace) for t in (*TOPIC_TYPES, *TRANSFORM_TOPICS, PARAMETER_EVENTS)]
-                self.recorder = self.attach(Recorder(bag, topics=topics, vehicle_namespace=namespace,
-                                                     context=self.context, parameter_overrides=[
-                                                         Parameter("use_sim_time", value=True)]))
+                spaces = [vehicle.namespace for vehicle in self.vehicles]
+                topics = list(dict.fromkeys(in_namespace(t, ns) for ns in spaces
+                                            for t in (*TOPIC_TYPES, *TRANSFORM_TOPICS, PARAMETER_EVENTS)))
+                self.recorder = self.attach(Recorder(bag, topics=topics, vehicles=spaces, context=self.context,
+                                                     parameter_overrides=[Parameter("use_sim_time", value=True)]))
             self.live = live            # a LiveServer, fed by the recorder's subscriptions, else by a bridge's
             if live is not None and self.recorder is not None:
                 # The live view knows the vehicle's topics by their default-namespace names (its layout's).
@@ -125,18 +162,20 @@ class Graph:
             if processes:
                 self.supervisor = Supervisor(self.parameters, domain_id, self._workdir.name, unconfigured, namespace)
             else:
-                for executable, remaps in graph_nodes(navigation).items():
-                    self.add(NODE_CLASSES[executable], use_sim_time=executable != "plant_node", remaps=remaps,
-                             namespace=namespace)
+                for vehicle in self.vehicles:
+                    navigation = vehicle.scenario.navigation is not None and vehicle.scenario.navigation.enabled
+                    for executable, remaps in graph_nodes(navigation).items():
+                        self.add(NODE_CLASSES[executable], vehicle, use_sim_time=executable != "plant_node",
+                                 remaps=remaps, namespace=vehicle.namespace)
         except BaseException:
             self.close()
             raise
 
-    def add(self, node_class, use_sim_time=False, remaps=(), **kwargs):
-        """Create a node of `node_class` (given `kwargs`: a vehicle's node its `namespace`) with the scenario's
-        parameters and `remaps` ([(from, to)]), bring it up if it is a managed node (unless the graph is
-        `unconfigured`) and spin it."""
-        parameters = {**self.parameters, "use_sim_time": use_sim_time}
+    def add(self, node_class, vehicle=None, use_sim_time=False, remaps=(), **kwargs):
+        """Create a node of `node_class` (given `kwargs`: a vehicle's node its `namespace`) with the parameters of
+        `vehicle` (a GraphVehicle; by default the graph's first) and `remaps` ([(from, to)]), bring it up if it is
+        a managed node (unless the graph is `unconfigured`) and spin it."""
+        parameters = {**(vehicle or self.vehicles[0]).parameters, "use_sim_time": use_sim_time}
         arguments = ["--ros-args", *(arg for old, new in remaps for arg in ("-r", f"{old}:={new}"))] if remaps else None
         node = node_class(context=self.context, cli_args=arguments,
                           parameter_overrides=[Parameter(n, value=v) for n, v in parameters.items()], **kwargs)
@@ -149,13 +188,14 @@ class Graph:
         return self.attach(node)
 
     def attach(self, node):
-        """Spin a node made elsewhere (in this graph's context) with the graph."""
-        self.nodes[node.get_name()] = node
+        """Spin a node made elsewhere (in this graph's context) with the graph; `nodes` has it by its fully qualified
+        name ('/auv/mpc')."""
+        self.nodes[node.get_fully_qualified_name()] = node
         self.executor.add_node(node)
         return node
 
     def remove(self, name):
-        """Stop one in-process node, as if it had died."""
+        """Stop one in-process node (its fully qualified name), as if it had died."""
         node = self.nodes.pop(name)
         self.executor.remove_node(node)
         node.destroy_node()
@@ -189,15 +229,17 @@ class Graph:
             self.supervisor.respawn(executable)
             self.monitor.fault("node_restarts", f"{executable} respawned", {"node": executable}, at)
 
-    def caught_up(self, stop):
-        """The monitor holds every sample up to `stop`, and the recorder every message the monitor
-        heard (so that the report from the bag counts what the live run counted)."""
-        if self.monitor.missing_up_to(stop, self.scenario.sample_time):
+    def caught_up(self, stop, vehicle=None):
+        """The vehicle's monitor (by default the graph's first vehicle's) holds every sample up to `stop`, and the
+        recorder every message that monitor heard (so that the report from the bag counts what the live run
+        counted)."""
+        vehicle = vehicle or self.vehicles[0]
+        if vehicle.monitor.missing_up_to(stop, vehicle.scenario.sample_time):
             return False
         if self.recorder is None:
             return True
-        return all(self.recorder.bag.count(in_namespace(topic, self.namespace)) >= heard
-                   for topic, heard in self.monitor.heard.items())
+        return all(self.recorder.bag.count(in_namespace(topic, vehicle.namespace)) >= heard
+                   for topic, heard in vehicle.monitor.heard.items())
 
     def close(self):
         if self.live is not None:       # the live view ends with the graph
@@ -211,8 +253,9 @@ class Graph:
         for name in list(self.nodes):
             shut_down(self.nodes[name])
             self.remove(name)
-        if getattr(self, "newest", None) is not None:
-            self.newest.destroy_node()
+        for vehicle in getattr(self, "vehicles", ()):
+            if vehicle.newest is not None:
+                vehicle.newest.destroy_node()
         if getattr(self, "executor", None) is not None:
             self.executor.shutdown()
         rclpy.try_shutdown(context=self.context)
@@ -245,27 +288,83 @@ def run_graph(scenario: Scenario, processes=False, domain_id=None, progress=None
                 progress.close()
 
 
+def run_fleet(vehicles, domain_id=None, progress=None, bag=None, stop=None):
+    """Several vehicles in one lockstep graph, each its scenario in its namespace (`vehicles`: [(namespace,
+    Scenario)]), on one shared clock (auv_sim.graph.shared_clock), each to its own end, all recorded into `bag`;
+    [(RunLog, monitor)] in their order. In-process; each vehicle flies the trajectory it flies alone."""
+    (namespace, scenario), *more = vehicles
+    with Graph(scenario, domain_id=domain_id, bag=bag, namespace=namespace, more=more) as graph:
+        try:
+            return list(zip(_run_to_the_end(graph, progress, stop), (v.monitor for v in graph.vehicles)))
+        finally:
+            if progress:
+                progress.close()
+
+
 def _run_to_the_end(graph, progress, interrupt):
-    """Spin `graph` to the end of its run and give the run's RunLog.
+    """Spin `graph` to the end of its run and give the run's RunLog (with several vehicles, theirs, in order).
 
     The run ends at mission complete, at the plant's divergence, at t_max, or when `interrupt`
     (a StopRequest, or None) is requested; a stall or a dead plant (GraphFailure) ends it too,
     and is the log's fault. Then the samples up to the stop come in (for as long as they keep
     coming) and the log is made from them. GraphFailure if the run stopped before its first
-    sample.
+    sample. Several vehicles fly until each has come to its end.
     """
-    run = _Run(graph, progress, interrupt)
-    run.fly()
+    runs = [_Run(graph, vehicle, progress, interrupt) for vehicle in graph.vehicles]
+    _fly(graph, runs, progress, interrupt)
     if progress:                # where the loop got to, now: not after the last samples have settled
         progress.update(graph.newest, force=True)
-    if run.stop is None:
-        run.stop_where_the_loop_got_to()
-    run.settle()
-    return run.log()
+    for run in runs:
+        if run.stop is None:
+            run.stop_where_the_loop_got_to()
+    for run in runs:
+        run.settle()
+    logs = [run.log() for run in runs]
+    return logs[0] if len(logs) == 1 else logs
+
+
+def _fly(graph, runs, progress, interrupt):
+    """Spin until every run is finished or `interrupt` is requested, each new sample of a vehicle still flying
+    within STALL_TIMEOUT_S (the first step past t_0, of a graph left unconfigured, whenever its lifecycle manager
+    has brought every node up); a GraphFailure (a stall, a dead plant) ends the flight, its text kept as each
+    run's `failure`. Each run's wall time is taken when it has come to its end."""
+    started = time.monotonic()
+
+    def flying():
+        return [run for run in runs if not run.finished()]
+
+    def interrupted():
+        return interrupt is not None and interrupt.requested
+
+    try:
+        while (left := flying()) and not interrupted():
+            last = [run.monitor.latest_stamp for run in left]
+            # Left unconfigured, the plant announces t_0 when activated and steps once every node is active.
+            timeout = math.inf if not any(last) and graph.unconfigured else STALL_TIMEOUT_S
+            def moved_on(left=left, last=last):
+                return interrupted() or any(run.finished() or run.monitor.latest_stamp != stamp
+                                            for run, stamp in zip(left, last))
+
+            if not graph.spin_until(moved_on, timeout, progress):
+                newest = max((stamp or 0 for stamp in last), default=0)
+                raise GraphFailure(f"no new sample for {STALL_TIMEOUT_S} s (last at {newest * 1e-9:.1f} s "
+                                   "sim time)")
+            now = time.monotonic()
+            for run, stamp in zip(left, last):
+                if run.start_up_s is None and stamp is not None and run.monitor.latest_stamp != stamp:
+                    run.start_up_s = now - started
+                if run.stop is not None and run.wall_time_s is None:
+                    run.wall_time_s = now - started
+    except GraphFailure as exc:
+        for run in runs:
+            run.failure = str(exc)
+    for run in runs:
+        if run.wall_time_s is None:
+            run.wall_time_s = time.monotonic() - started
 
 
 class _Run:
-    """One run of a graph on its way to the end (_run_to_the_end's steps).
+    """One vehicle's run in a graph on its way to the end (_run_to_the_end's steps).
 
     Attributes
     ----------
@@ -279,11 +378,10 @@ class _Run:
         Wall time [s] the run flew, once it has stopped.
     """
 
-    def __init__(self, graph, progress, interrupt):
-        self.graph, self.monitor, self.progress, self.interrupt = graph, graph.monitor, progress, interrupt
-        scenario = graph.scenario
-        self.end = sample_ns(int(round(scenario.t_max / scenario.sample_time)), scenario.sample_time)
-        self.started = time.monotonic()
+    def __init__(self, graph, vehicle, progress, interrupt):
+        self.graph, self.vehicle, self.progress, self.interrupt = graph, vehicle, progress, interrupt
+        self.monitor, self.newest, self.scenario = vehicle.monitor, vehicle.newest, vehicle.scenario
+        self.end = sample_ns(int(round(self.scenario.t_max / self.scenario.sample_time)), self.scenario.sample_time)
         self.start_up_s = self.wall_time_s = None
         self.stop = None
         self.failure = None
@@ -291,6 +389,8 @@ class _Run:
     def finished(self):
         """Whether the run has come to its end (mission complete, plant diverged, t_max), `stop`
         set to it; never before guidance's first status, which every end is stamped against."""
+        if self.stop is not None:
+            return True
         if not self.monitor.progress:
             return False
         self.stop = self._end_stamp()
@@ -310,29 +410,6 @@ class _Run:
     def interrupted(self):
         return self.interrupt is not None and self.interrupt.requested
 
-    def fly(self):
-        """Spin until the run is finished or interrupted, each new sample within STALL_TIMEOUT_S (the
-        first step past t_0, of a graph left unconfigured, whenever its lifecycle manager has brought every
-        node up); a GraphFailure
-        (a stall, a dead plant) ends the flight, its text kept as `failure`."""
-        try:
-            while not self.finished() and not self.interrupted():
-                last = self.monitor.latest_stamp
-                # Left unconfigured, the plant announces t_0 when activated and steps once every node is active.
-                timeout = math.inf if not last and self.graph.unconfigured else STALL_TIMEOUT_S
-                if not self.graph.spin_until(lambda last=last: self._moved_on(last), timeout, self.progress):
-                    raise GraphFailure(f"no new sample for {STALL_TIMEOUT_S} s (last at {(last or 0) * 1e-9:.1f} s "
-                                       "sim time)")
-                if self.start_up_s is None and last is not None and self.monitor.latest_stamp != last:
-                    self.start_up_s = time.monotonic() - self.started
-        except GraphFailure as exc:
-            self.failure = str(exc)
-        self.wall_time_s = time.monotonic() - self.started
-
-    def _moved_on(self, last):
-        """The run finished or was interrupted, or the loop is past the sample `last` [ns]."""
-        return self.finished() or self.interrupted() or self.monitor.latest_stamp != last
-
     def stop_where_the_loop_got_to(self):
         """`stop` for a run that did not come to its end: the loop's newest sample, at least
         guidance's first status; GraphFailure (the monitor's faults with it) if there is none."""
@@ -340,7 +417,7 @@ class _Run:
         # Where the loop got to, not where the monitor has got to: a fault the launcher saw (a dead
         # plant) is stamped at the loop's newest sample, and its samples are already in this
         # process's readers, for the monitor to take while the run settles.
-        self.stop = max((stamp for stamp in (monitor.latest_stamp, self.graph.newest.refresh().stamp)
+        self.stop = max((stamp for stamp in (monitor.latest_stamp, self.newest.refresh().stamp)
                          if stamp is not None), default=None)
         # Stopped early, this process may not have discovered guidance's writers yet though the
         # loop runs (a node process's discovery announcements can be lost on a loaded machine and
@@ -361,11 +438,15 @@ class _Run:
         delivers them late, not never): give up only after SETTLE_TIMEOUT_S in which the monitor
         took no message at all, or after SETTLE_LIMIT_S. Not one more sample is not enough: a
         launcher behind a backlog of other messages (a flood of bad ones, each read and counted)
-        reaches the last samples only after it. What is still missing then is counted in the faults."""
-        graph, monitor, sample_time = self.graph, self.monitor, self.graph.scenario.sample_time
-        progress, limit = None, time.monotonic() + SETTLE_LIMIT_S
+        reaches the last samples only after it. What is still missing then is counted in the faults. A free-running
+        run that was stopped settles for SETTLE_TIMEOUT_S at most: its nodes fly on while it settles, so messages keep
+        coming, and the samples it lost (it waits for nobody) never will."""
+        graph, monitor, sample_time = self.graph, self.monitor, self.scenario.sample_time
+        free_running = not self.scenario.parameters["sil"]["lockstep"]
+        limit = time.monotonic() + (SETTLE_TIMEOUT_S if free_running and self.interrupted() else SETTLE_LIMIT_S)
+        progress = None
         try:
-            while not graph.caught_up(self.stop) and time.monotonic() < limit:
+            while not graph.caught_up(self.stop, self.vehicle) and time.monotonic() < limit:
                 # The streams a sample is made of: what /diagnostics and the mission's status carry also comes
                 # after the end (a node's periodic status), so they are no sign of a backlog.
                 now = (monitor.missing_up_to(self.stop, sample_time),
@@ -373,14 +454,14 @@ class _Run:
                 if now == progress:
                     break               # not one message within SETTLE_TIMEOUT_S
                 progress = now
-                graph.spin_until(lambda: graph.caught_up(self.stop), SETTLE_TIMEOUT_S)
+                graph.spin_until(lambda: graph.caught_up(self.stop, self.vehicle), SETTLE_TIMEOUT_S)
         except GraphFailure as exc:         # a node died while the last samples came in
             self.failure = self.failure or str(exc)
 
     def log(self):
         """The RunLog up to `stop`, with its fault (the failure, else the plant's divergence, else
         the stop request that cut the mission short) and the signal that stopped it."""
-        scenario, monitor = self.graph.scenario, self.monitor
+        scenario, monitor = self.scenario, self.monitor
         log = monitor.run_log(self.stop, scenario.sample_time, scenario.input_bound, self.wall_time_s,
                               scenario.thrust_limits)
         log.start_up_s = self.wall_time_s if self.start_up_s is None else min(self.start_up_s, self.wall_time_s)

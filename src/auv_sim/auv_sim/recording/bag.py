@@ -41,6 +41,8 @@ METADATA_PERIOD_S = 1.0     # wall time between rewrites of metadata.yaml while 
 ROSBAG2_METADATA = "rosbag2"  # the MCAP Metadata record rosbag2_storage_mcap writes, and its key
 SERIALIZED_METADATA_KEY = "serialized_metadata"
 NAMESPACE_KEY = "namespace"     # custom_data: the recorded vehicle's namespace, where it is not the default one
+VEHICLES_KEY = "vehicles"       # custom_data of a bag of several vehicles: their namespaces (fleet_data)
+VEHICLE_KEY_PREFIX = "vehicle "  # custom_data of a bag of several vehicles: "vehicle /auv2", that one's own
 BAGFILE_INFORMATION = "rosbag2_bagfile_information"     # metadata.yaml's one top-level key
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
               "int32", "uint32", "int64", "uint64", "string", "wstring"}
@@ -63,6 +65,26 @@ def namespace_data(namespace):
 def bag_namespace(custom_data):
     """The namespace of the vehicle a bag recorded (namespace_data's)."""
     return custom_data.get(NAMESPACE_KEY, VEHICLE_NAMESPACE)
+
+
+def fleet_data(vehicles):
+    """custom_data of a bag of several vehicles: `vehicles` {namespace: that vehicle's own custom data (what a bag of
+    it alone would hold)}, kept under VEHICLES_KEY (their namespaces, in order) and one key each."""
+    return {VEHICLES_KEY: json.dumps(list(vehicles)),
+            **{VEHICLE_KEY_PREFIX + namespace: json.dumps(data) for namespace, data in vehicles.items()}}
+
+
+def bag_vehicles(custom_data):
+    """The namespaces of the vehicles a bag of several recorded, in order; empty for a bag of one."""
+    return json.loads(custom_data[VEHICLES_KEY]) if VEHICLES_KEY in custom_data else []
+
+
+def vehicle_custom_data(custom_data, namespace):
+    """What a bag of several vehicles holds of the one in `namespace`, as a bag of it alone would hold it (the run's
+    environment and the namespace included)."""
+    own = json.loads(custom_data[VEHICLE_KEY_PREFIX + namespace])
+    return {**own, NAMESPACE_KEY: namespace,
+            **({"environment": custom_data["environment"]} if "environment" in custom_data else {})}
 
 
 class BagError(OSError):

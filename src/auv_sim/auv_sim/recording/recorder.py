@@ -31,6 +31,7 @@ odometry), so the bag is the same on either machine.
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from auv_msgs_py.core.frames import MAP_FRAME, ODOM_FRAME, ODOM_IN_MAP
 from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.node_support import Diagnostics
 from auv_msgs_py.ros.qos import TRANSFORM_WRITER_QOS, listener_qos, requested_for
@@ -49,7 +50,13 @@ from auv_msgs_py.ros.topics import (
     message_class,
     type_name,
 )
-from auv_msgs_py.ros.wire import later_clock, odometry_transform, static_transform_data, transforms_data
+from auv_msgs_py.ros.wire import (
+    Transform,
+    later_clock,
+    odometry_transform,
+    static_transform_data,
+    transforms_data,
+)
 from auv_sim.recording.bag import BagWriter, offered_profile
 
 DISCOVERY_PERIOD_S = 0.5
@@ -57,24 +64,29 @@ NODE_NAME = "recorder"      # the recorder node's name, in the root namespace
 
 
 class Recorder(Node):
-    """Records `topics` (full names; by default every topic of the graph's vehicle in `vehicle_namespace`) into
-    `bag`; a topic of that vehicle's is read as the graph's own (its type and listener QoS, auv_msgs_py.ros.topics),
-    and its odometry makes the transform tree."""
+    """Records `topics` (full names; by default every topic of the graph's vehicles, those in `vehicles`, their
+    namespaces) into `bag`; a topic of theirs is read as the graph's own (its type and listener QoS,
+    auv_msgs_py.ros.topics), and each one's odometry makes its part of the transform tree. Several vehicles' frames
+    are told apart by their namespace, as REP 105 has it for several robots: map -> auv2/odom -> auv2/base_link."""
 
-    def __init__(self, bag: BagWriter, topics=None, vehicle_namespace=VEHICLE_NAMESPACE, **kwargs):
+    def __init__(self, bag: BagWriter, topics=None, vehicles=(VEHICLE_NAMESPACE,), **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self.bag = bag
         self.failure = None
         self._wanted = (list(topics) if topics else
-                        [in_namespace(t, vehicle_namespace) for t in (*TOPIC_TYPES, *TRANSFORM_TOPICS)])
-        self._graph_topics = {in_namespace(topic, vehicle_namespace): topic for topic in TOPIC_TYPES}
-        self._odometry = in_namespace(ODOM, vehicle_namespace)
+                        list(dict.fromkeys(in_namespace(t, ns) for ns in vehicles
+                                           for t in (*TOPIC_TYPES, *TRANSFORM_TOPICS))))
+        self._graph_topics = {in_namespace(topic, ns): topic for ns in vehicles for topic in TOPIC_TYPES}
+        # Each vehicle's odometry, and the prefix of its frames in the transform tree (none for a vehicle alone).
+        self._odometry = {in_namespace(ODOM, ns): (ns.strip("/") + "/" if len(vehicles) > 1 else "")
+                          for ns in vehicles}
         self._subscribed = {}
         self._types = {}                # topic -> its type's name, for the bag once its first message comes
         # The transform topics made from /auv/odom (none when the odometry is not recorded: then they are
         # subscribed when discovery shows them, as any other topic).
-        self._transforms = [t for t in TRANSFORM_TOPICS if t in self._wanted] if self._odometry in self._wanted else []
-        self._static_written = False
+        self._transforms = ([t for t in TRANSFORM_TOPICS if t in self._wanted]
+                            if any(odometry in self._wanted for odometry in self._odometry) else [])
+        self._static_written = set()    # the frame prefixes whose map -> odom is recorded
         self._last_log_time = 0
         self._clock_taken = 0           # the newest time /clock carried, as this recorder took it
         # Callables (topic, data, log_time) fed every message as it is logged: the live view taps the
@@ -119,20 +131,24 @@ class Recorder(Node):
         for listener in self.listeners:
             listener(topic, data, self._last_log_time)
         self._record(topic, data)
-        if topic == self._odometry and self._transforms:
-            self._record_transforms(data)
+        if topic in self._odometry and self._transforms:
+            self._record_transforms(data, self._odometry[topic])
 
-    def _record_transforms(self, odometry):
-        """/tf_static (once, first) and /tf of one odometry message, at its log time; an odometry that
-        places no base_link in map gives none."""
+    def _record_transforms(self, odometry, prefix):
+        """/tf_static (once for each vehicle, first) and /tf of one odometry message, at its log time, the vehicle's
+        frames with `prefix`; an odometry that places no base_link in map gives none."""
         try:
             transform = odometry_transform(odometry)
         except BadMessage:
             return
-        if TF_STATIC in self._transforms and not self._static_written:
-            self._static_written = True
-            self._record(TF_STATIC, static_transform_data(transform.stamp_ns))
+        if TF_STATIC in self._transforms and prefix not in self._static_written:
+            self._static_written.add(prefix)
+            self._record(TF_STATIC, static_transform_data(transform.stamp_ns) if not prefix else transforms_data(
+                [Transform(transform.stamp_ns, MAP_FRAME, prefix + ODOM_FRAME, *ODOM_IN_MAP)]))
         if TF in self._transforms:
+            if prefix:
+                transform = Transform(transform.stamp_ns, prefix + transform.parent, prefix + transform.child,
+                                      transform.translation, transform.rotation)
             self._record(TF, transforms_data([transform]))
 
     def _record(self, topic, data):

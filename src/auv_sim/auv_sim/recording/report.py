@@ -25,7 +25,15 @@ import numpy as np
 
 from auv_msgs_py.core.frames import ned_to_enu, rotation_zyx
 from auv_msgs_py.ros.topics import MISSION_STATUS, TOPIC_TYPES, in_namespace, type_name
-from auv_sim.recording.bag import BagError, bag_file, bag_namespace, read_messages, read_metadata
+from auv_sim.recording.bag import (
+    BagError,
+    bag_file,
+    bag_namespace,
+    bag_vehicles,
+    read_messages,
+    read_metadata,
+    vehicle_custom_data,
+)
 from auv_sim.recording.run_assembler import RunAssembler
 from auv_sim.sil.metrics import cross_track_errors, metrics_from_log
 from auv_sim.sil.provenance import describe, environment
@@ -40,10 +48,13 @@ BOX_EDGES = tuple((a, a | bit) for a in range(8) for bit in (1, 2, 4) if not a &
 FORCE_LABELS = (("tau_X", "N"), ("tau_Y", "N"), ("tau_Z", "N"), ("tau_K", "N m"), ("tau_M", "N m"), ("tau_N", "N m"))
 
 
-def load_run(directory):
-    """(RunLog, metadata) of a bag directory, up to mission complete or its last sample."""
+def load_run(directory, namespace=None):
+    """(RunLog, metadata) of a bag directory, up to mission complete or its last sample; of a bag of several
+    vehicles, the run of the one in `namespace` and its part of the metadata."""
     metadata = read_metadata(directory)
     custom = metadata.get("custom_data") or {}
+    if namespace is not None:
+        custom = vehicle_custom_data(custom, namespace)
     messages, _ = read_messages(bag_file(directory))
     run = RunAssembler()
     # The vehicle's topics as recorded (in its namespace), each read under the name the assembler knows it by.
@@ -80,9 +91,25 @@ def load_run(directory):
 
 
 def make_report(directory):
-    """Write metrics.json, the figures and report.md into the bag directory; returns the metrics."""
+    """Write metrics.json, the figures and report.md into the bag directory; returns the metrics. Of a bag of
+    several vehicles, each one's into a directory of its own in it, named by its namespace (auv2 for /auv2,
+    fleet-auv1 for /fleet/auv1); returns {namespace: its metrics}."""
     directory = Path(directory)
-    log, custom = load_run(directory)
+    vehicles = bag_vehicles(read_metadata(directory).get("custom_data") or {})
+    if vehicles:
+        return {namespace: _make_report(directory, directory / vehicle_directory(namespace), namespace)
+                for namespace in vehicles}
+    return _make_report(directory, directory)
+
+
+def vehicle_directory(namespace):
+    """The directory of a vehicle's report in a bag of several: its namespace, '/' as '-'."""
+    return namespace.strip("/").replace("/", "-")
+
+
+def _make_report(bag, directory, namespace=None):
+    directory.mkdir(exist_ok=True)
+    log, custom = load_run(bag, namespace)
     metrics = metrics_from_log(log)
     if custom.get("failure"):
         metrics["failure"] = custom["failure"]
@@ -91,7 +118,8 @@ def make_report(directory):
     (directory / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     rho_s = float(custom["sphere_of_acceptance_m"]) if "sphere_of_acceptance_m" in custom else None
     figures = _figures(log, rho_s, directory, bag_hull(custom))
-    (directory / "report.md").write_text(_markdown(directory.name, custom, metrics, figures))
+    name = directory.name if namespace is None else f"{bag.name}, {namespace}"
+    (directory / "report.md").write_text(_markdown(name, custom, metrics, figures))
     return metrics
 
 
@@ -188,6 +216,9 @@ def _hull_label(hull):
 def _figures(log, rho_s, directory, hull=None):
     plt = _pyplot()
     series = log.arrays()
+    # What acted over each sample, (samples, 6) even for a run stopped before its first step (no sample at all).
+    for name in ("tau", "disturbance"):
+        series[name] = series[name].reshape(-1, 6)
     t = series["time"]
     t_in = t[:len(series["tau"])]
     figures = {}

@@ -55,7 +55,7 @@ def record(bag, topics, domain_id=None, namespace=VEHICLE_NAMESPACE):
     exit status."""
     stop = StopRequest()
     rclpy.init(domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
-    node = Recorder(bag, topics, vehicle_namespace=namespace,
+    node = Recorder(bag, topics, vehicles=(namespace,),
                     parameter_overrides=[Parameter("use_sim_time", value=True)])
     try:
         spin_until(node, stop)

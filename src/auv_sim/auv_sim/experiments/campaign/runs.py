@@ -113,6 +113,7 @@ def run_id(preset, overrides):
     parameters.get("guidance", {}).pop("progress_file", None)
     parameters.get("sil", {}).pop("tuning_file", None)         # likewise a respawned tuned node's
     parameters.get("sil", {}).pop("exit_at_end", None)         # and what the plant's process does at the end
+    parameters.get("sil", {}).pop("shared_clock", None)        # and whose clock a graph's time is
     parameters.get("sil", {}).pop("expected_readers", None)    # and whom a graph's writers wait for at its start
     parameters.get("navigation", {}).pop("checkpoint_file", None)  # and a respawned navigation node's state
     if parameters.get("controller", {}).get("thruster_telemetry") is False:    # the runs made before it was declared
