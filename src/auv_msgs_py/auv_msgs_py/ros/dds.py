@@ -15,8 +15,9 @@ Fast DDS reads them when a process creates its first participant, so apply them 
 processes it starts. A colcon install from before the profile existed has none: then no
 profile is named (Fast DDS would log a parser error for a missing file).
 
-DISCOVERY_TIMEOUT_S, how long a tool that joins a running graph waits for a node, is here too:
-this module imports no rclpy, so the command line shows it as a default without starting ROS.
+DISCOVERY_TIMEOUT_S, how long a tool that joins a running graph waits for a node, and MAX_DOMAIN_ID,
+the largest domain a tool accepts, are here too: this module imports no rclpy, so the command line
+shows and checks them without starting ROS.
 """
 
 import os
@@ -25,6 +26,7 @@ from auv_msgs_py.core.params import package_config
 
 TRANSPORTS_VARIABLE = "FASTDDS_BUILTIN_TRANSPORTS"
 PROFILES_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+MAX_DOMAIN_ID = 232         # the largest ROS_DOMAIN_ID Fast DDS maps to ports
 # Seconds a tool (`auv-sil param`) waits to discover a node and its services on the domain, then for each answer.
 DISCOVERY_TIMEOUT_S = 10.0
 

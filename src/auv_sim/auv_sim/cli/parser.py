@@ -10,7 +10,7 @@ import math
 import sys
 from pathlib import Path
 
-from auv_msgs_py.ros.dds import DISCOVERY_TIMEOUT_S
+from auv_msgs_py.ros.dds import DISCOVERY_TIMEOUT_S, MAX_DOMAIN_ID
 from auv_sim.cli.bag_commands import (
     bag_info_command,
     bag_play_command,
@@ -28,8 +28,6 @@ from auv_sim.cli.param_commands import (
 from auv_sim.cli.scenario_commands import report_command, run_command, simulate_command
 from auv_sim.cli.statuses import EXIT_BAD_INPUT, EXIT_COMPLETE, EXIT_STATUSES
 from auv_sim.sil.provenance import checkout, environment
-
-MAX_DOMAIN_ID = 232         # the largest ROS_DOMAIN_ID Fast DDS maps to ports
 
 
 class _Parser(argparse.ArgumentParser):
