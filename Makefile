@@ -15,7 +15,7 @@ CONSTRAINTS := $(if $(and $(LOCK),$(filter $(LOCK_PYTHON),$(PYTHON_VERSION))),-c
 # DDS over shared memory only: no packet leaves this process tree.
 export FASTDDS_BUILTIN_TRANSPORTS := SHM
 
-.PHONY: setup ros2-tools lock run test check docs reference study bench campaign-bench clean
+.PHONY: setup ros2-tools lock run test check docs reference study bench campaign-bench loaded-runs clean
 
 setup: $(STAMP)
 
@@ -86,15 +86,20 @@ study: $(STAMP)
 	$(BIN)/auv-sil study --seeds 20 --out study
 
 # The benchmarks are auv_sim.experiments.benchmarks (docs/benchmarks.md): `make bench` times the MPC, the plant
-# and the loop in its three forms, `make campaign-bench` the campaign engine; the plant's integration step and
-# the live view's cost run by themselves: .venv/bin/python -m auv_sim.experiments.benchmarks.integration_step
-# (or .foxglove_overhead), each with --help.
+# and the loop in its three forms, `make campaign-bench` the campaign engine, `make loaded-runs` 20 runs as
+# processes beside three busy loops, each run's missing samples counted (about ten minutes on two cores; issue
+# 30's goal: none); the plant's integration step and the live view's cost run by themselves:
+# .venv/bin/python -m auv_sim.experiments.benchmarks.integration_step (or .foxglove_overhead), each with --help.
 bench: $(STAMP)
 	$(BIN)/pip install --quiet $(CONSTRAINTS) -e '.[test,bench]'
 	$(BIN)/auv-sil bench --json bench.json
 
 campaign-bench: $(STAMP)
 	$(BIN)/auv-sil bench --campaign --runs 24 --json campaign-bench.json
+
+loaded-runs: $(STAMP)
+	$(BIN)/python -m auv_sim.experiments.benchmarks.loaded_processes --runs 20 --busy-loops 3 --out-dir loaded-runs \
+		--json loaded-runs.json
 
 clean:
 	rm -rf $(VENV) build install log .pytest_cache .hypothesis docs/_build

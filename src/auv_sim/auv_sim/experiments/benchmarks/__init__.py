@@ -14,11 +14,14 @@
   on one executor and the graph as processes;
 - graph_floor: the floor under the graph, an empty round trip over three pub/sub hops.
 `auv-sil bench --campaign` runs campaign_engine (the campaign engine on 1 and 2 workers).
-Three run by themselves, each with its own options:
+Four run by themselves, each with its own options:
 `python -m auv_sim.experiments.benchmarks.integration_step` (the plant's RK4 step, by
 convergence), `python -m auv_sim.experiments.benchmarks.foxglove_overhead` (what the live
-view costs the lockstep loop) and `python -m auv_sim.experiments.benchmarks.navigation_step`
-(the navigation filter per IMU sample, on time and with late fixes). timing holds the
+view costs the lockstep loop), `python -m auv_sim.experiments.benchmarks.navigation_step`
+(the navigation filter per IMU sample, on time and with late fixes) and
+`python -m auv_sim.experiments.benchmarks.loaded_processes` (`make loaded-runs`: runs as
+processes one after another beside busy loops, each run's missing samples counted from its
+outcome and from its bag). timing holds the
 percentiles every timing benchmark reports.
 
 Times are wall-clock on the machine at hand, and beside them, where the work runs in the timed
