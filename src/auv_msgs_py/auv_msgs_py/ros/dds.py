@@ -53,3 +53,11 @@ def dds_environment(environ=None):
 def use_sil_dds():
     """Apply dds_environment() to this process (before its first rclpy.init, to take effect)."""
     os.environ.update(dds_environment())
+
+
+def domain_id_argument(text):
+    """A ROS_DOMAIN_ID given on a command line (an argparse type): 0..MAX_DOMAIN_ID, refused at once otherwise."""
+    import argparse
+    if not (text.isdigit() and int(text) <= MAX_DOMAIN_ID):
+        raise argparse.ArgumentTypeError(f"expected 0..{MAX_DOMAIN_ID} (ROS_DOMAIN_ID), got {text!r}")
+    return int(text)

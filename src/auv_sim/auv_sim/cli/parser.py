@@ -10,7 +10,7 @@ import math
 import sys
 from pathlib import Path
 
-from auv_msgs_py.ros.dds import DISCOVERY_TIMEOUT_S, MAX_DOMAIN_ID
+from auv_msgs_py.ros.dds import DISCOVERY_TIMEOUT_S, domain_id_argument
 from auv_sim.cli.bag_commands import (
     bag_info_command,
     bag_play_command,
@@ -68,26 +68,14 @@ def _finite_float(text):
     return value
 
 
-def _domain_id(text):
-    """--domain-id: a ROS_DOMAIN_ID Fast DDS can map to ports, refused at once otherwise."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = None
-    if value is None or not 0 <= value <= MAX_DOMAIN_ID:
-        raise argparse.ArgumentTypeError(f"expected 0..{MAX_DOMAIN_ID} (ROS_DOMAIN_ID), got {text!r}")
-    return value
+_domain_id = domain_id_argument       # --domain-id: a ROS_DOMAIN_ID Fast DDS can map to ports
 
 
 def _vehicle_count(text):
     """--vehicles: how many vehicles fly in the graph, 1 to MAX_VEHICLES."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = None
-    if value is None or not 1 <= value <= MAX_VEHICLES:
+    if not (text.isdigit() and 1 <= int(text) <= MAX_VEHICLES):
         raise argparse.ArgumentTypeError(f"expected 1..{MAX_VEHICLES} vehicles, got {text!r}")
-    return value
+    return int(text)
 
 
 def _namespace(text):

@@ -37,7 +37,7 @@ import time
 from pathlib import Path
 
 from auv_msgs_py.core.clock import sample_ns
-from auv_msgs_py.ros.dds import MAX_DOMAIN_ID, dds_environment
+from auv_msgs_py.ros.dds import MAX_DOMAIN_ID, dds_environment, domain_id_argument
 from auv_msgs_py.ros.topics import DIAGNOSTICS, DISTURBANCE, ODOM, REFERENCE, WRENCH_APPLIED, in_namespace
 from auv_msgs_py.ros.wire import BadMessage, read_diagnostic_array, read_stamp
 from auv_sim.recording.bag import BagError, bag_file, bag_namespace, read_messages, read_metadata
@@ -266,16 +266,6 @@ def _integer(least):
     return parse
 
 
-def _domain_id(text):
-    try:
-        value = int(text)
-    except ValueError:
-        value = None
-    if value is None or not 0 <= value <= MAX_DOMAIN_ID:
-        raise argparse.ArgumentTypeError(f"expected 0..{MAX_DOMAIN_ID} (ROS_DOMAIN_ID), got {text!r}")
-    return value
-
-
 def _seconds(text):
     try:
         value = float(text)
@@ -296,7 +286,7 @@ def build_parser():
                f"every `auv-sil run` (--t-max 20, --set mpc.solver=daqp).")
     parser.add_argument("--runs", type=_integer(1), default=20, help="runs, one after another (default 20)")
     parser.add_argument("--busy-loops", type=_integer(0), default=3, help="busy loops beside the runs (default 3)")
-    parser.add_argument("--first-domain-id", type=_domain_id, default=171,
+    parser.add_argument("--first-domain-id", type=domain_id_argument, default=171,
                         help="ROS_DOMAIN_ID of the first run, one more for each next (default 171)")
     parser.add_argument("--out-dir", type=Path, default=Path("loaded-runs"),
                         help="where each run's bag, outcome and output go (default loaded-runs/)")
