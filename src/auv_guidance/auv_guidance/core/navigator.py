@@ -301,13 +301,16 @@ class Navigator:
         -------
         estimate : NavigationEstimate or None
             Its eta (NED [m], ZYX angles [rad]) and nu (FRD [m/s, rad/s]) are what the controllers fly on;
-            None before the filter is initialised.
+            None before the filter is initialised, or while the IMU has not reached a boundary at or after its
+            first fix (over DDS a fix can arrive before the IMU samples taken before it).
         taken_at : int or None
             The sample it is of [samples] (its age is the present sample less this).
         """
         if not self.filter.initialised:
             return None, None
         taken_at = self._newest_imu_ns // sample_ns(1, self.sample_time)
+        if sample_ns(taken_at, self.sample_time) < self.filter.oldest_stamp_ns:
+            return None, None
         if self._given is None or self._given[1] != taken_at:
             self._given = (self.filter.estimate(sample_ns(taken_at, self.sample_time)), taken_at)
         return self._given
