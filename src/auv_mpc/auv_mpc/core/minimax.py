@@ -65,7 +65,7 @@ from scipy import linalg, sparse
 
 from auv_mpc.core.qp_backends import SOLVERS, DaqpBackend, OsqpBackend, QpStructure
 from auv_mpc.core.thruster_faults import stopped_thrusters
-from auv_msgs_py.core.frames import kinematics_matrix, wrap_angle
+from auv_msgs_py.core.frames import kinematics_matrix, wrap_float
 from auv_msgs_py.core.params import ConfigError, Section
 from auv_msgs_py.core.vehicle import Vehicle
 
@@ -478,11 +478,16 @@ class MinimaxMpc:
 
     def _sample_error(self, eta, nu, y_ref):
         """Ts J_k into `_jt` and c, the stacked output error with U = 0 (angles wrapped to the
-        nearest reference), into `_c`; returns Ts J_k's structural entries (`_sampled_kinematics`)."""
+        nearest reference), into `_c`; returns Ts J_k's structural entries (`_sampled_kinematics`).
+
+        The angles' offsets are wrapped one by one as floats (frames.wrap_float: wrap_angle's
+        operations, bit for bit), without wrap_angle's three temporary arrays.
+        """
         entries = self._sampled_kinematics(eta)
         offset = self._offset
         np.subtract(eta, y_ref, out=offset)
-        offset[ANGLES] = wrap_angle(offset[ANGLES])
+        phi, theta, psi = offset[ANGLES].tolist()
+        offset[3], offset[4], offset[5] = wrap_float(phi), wrap_float(theta), wrap_float(psi)
         np.multiply(self._steps, self._jt @ nu, out=self._c)
         np.add(offset, self._c, out=self._c)
         return entries

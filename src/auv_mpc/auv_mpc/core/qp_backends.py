@@ -24,6 +24,7 @@ structure with another linear term and error-row bounds, so both backends solve 
 """
 
 import ctypes
+import math
 import signal
 from dataclasses import dataclass
 
@@ -343,6 +344,11 @@ class DaqpBackend:
         flat_index = structure.rows * n + structure.cols
         self._varying = np.arange(flat_index.size) if structure.varying is None else structure.varying
         self._varying_flat_index = flat_index[self._varying]
+        # The varying values as runs of consecutive positions (the minimax QP's two copies of G):
+        # each run is read as a slice, a view, where a gather of all of them would copy them first.
+        breaks = np.flatnonzero(np.diff(self._varying) != 1) + 1
+        self._varying_runs = [(slice(int(run[0]), int(run[-1]) + 1), flat_index[run])
+                              for run in np.split(self._varying, breaks) if run.size]
         self._a_dense = np.zeros((m, n))
         self._a_entries = self._a_dense.reshape(-1)      # a view: A's entries in row-major order
         self._a_entries[flat_index] = a_values_setup
@@ -380,7 +386,8 @@ class DaqpBackend:
             l and u; +-inf where a side is open (float64 and contiguous: DAQP keeps them as they
             are until the next update).
         """
-        self._a_entries[self._varying_flat_index] = a_values[self._varying]
+        for positions, entries in self._varying_runs:
+            self._a_entries[entries] = a_values[positions]
         if self._change is not None:
             self._model_entries[self._direct_flat_index] = a_values[self._varying_direct]
             self._a_model[self._block] = self._a_dense[self._block] @ self._change.transform
@@ -396,7 +403,8 @@ class DaqpBackend:
             exit flag. x is in the structure's variables (x_S = T z_S where DAQP solved in z).
         """
         x, objective, exitflag, info = self._model.solve()      # x: a new array of DAQP's
-        usable = exitflag > 0 and x is not None and bool(np.isfinite(x).all())
+        # x'x is finite only if every x_i is (and then nearly always): the elementwise test only where it is not.
+        usable = exitflag > 0 and x is not None and (math.isfinite(x @ x) or bool(np.isfinite(x).all()))
         if self._change is not None and x is not None:
             columns = self._change.columns
             x[columns] = self._change.transform @ x[columns]
