@@ -73,7 +73,7 @@ from sensor_msgs.msg import FluidPressure, Imu, JointState
 from auv_msgs_py.core.clock import LAST_TIME_NS, sample_ns
 from auv_msgs_py.core.compiled_integration import COMPILED
 from auv_msgs_py.core.frames import as_measured
-from auv_msgs_py.core.params import Section, SilParameters
+from auv_msgs_py.core.params import ConfigError, Section, SilParameters
 from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.lifecycle import ManagedNode
 from auv_msgs_py.ros.markers import PathTrail
@@ -107,6 +107,7 @@ from auv_msgs_py.ros.topics import (
 from auv_msgs_py.ros.wire import (
     clock_data,
     current_data,
+    frame_prefix,
     later_clock,
     odometry_data,
     odometry_transform_data,
@@ -169,7 +170,10 @@ class PlantNode(ManagedNode):
             self._variances = config.odometry.variances_enu_flu()
             self._truth = self.create_lifecycle_publisher(Odometry, relative(GROUND_TRUTH), WRITER_QOS[GROUND_TRUTH])
         # Its own clock, or with several vehicles on the graph's shared clock its vehicle's (module docstring).
-        self._shared_clock = self._sil.lockstep and self._sil.shared_clock
+        if self._sil.shared_clock and not self._sil.lockstep:
+            raise ConfigError("sil.shared_clock: true needs sil.lockstep: true (several vehicles share the graph's "
+                              "clock in lockstep only)")
+        self._shared_clock = self._sil.shared_clock
         self._graph_time = None         # the shared /clock [ns], once heard
         self._held = None               # a shared-clock plant's next sample, until /clock reaches it
         if self._shared_clock:
@@ -209,6 +213,8 @@ class PlantNode(ManagedNode):
             self._handover = handover_data(sample_ns(0, self._sample_time), [])
         self._trail = PathTrail(every=round(1.0 / self._sample_time))      # one pose per second of sim time
         self._tf = None
+        # Beside other vehicles its frames carry its namespace (auv_msgs_py.ros.wire.frame_prefix), as the bag's do.
+        self._frame_prefix = frame_prefix(self.get_namespace()) if self._shared_clock else ""
         if TFMessage is None:
             self.get_logger().info(f"tf2_msgs is not importable (it is not on PyPI): {TF} and {TF_STATIC} are not "
                                    "published over DDS; the run's bag and the live view make them from "
@@ -253,7 +259,8 @@ class PlantNode(ManagedNode):
     def activate(self):
         """The transform tree's static part and the state held, the loop's wall-time watch restarted."""
         if self._tf is not None:
-            self._tf_static.publish(static_transform_data(sample_ns(0, self._sample_time)))  # odom is map from t_0
+            # odom is map from t_0
+            self._tf_static.publish(static_transform_data(sample_ns(0, self._sample_time), self._frame_prefix))
         self._sample_started = time.monotonic()
         self._gone_since = None
         if self._held is None:
@@ -320,7 +327,7 @@ class PlantNode(ManagedNode):
             self._odom.publish(odometry)
             self._truth.publish(odometry_data(self._plant.eta, self._plant.nu, stamp))
         if self._tf is not None:
-            self._tf.publish(odometry_transform_data(odometry))
+            self._tf.publish(odometry_transform_data(odometry, self._frame_prefix))
         if self._handover is not None:
             self._handover_out.publish(self._handover)
         if self._trail.add(self._k, self._plant.eta, stamp):
@@ -398,7 +405,8 @@ class PlantNode(ManagedNode):
         if self._halted:
             return
         waited = now - self._sample_started
-        if self._loop_closed and waited >= self._sil.command_timeout_s and self._mpc_gone():
+        # A sample held for the shared clock waits for the other vehicles, not for a command.
+        if self._held is None and self._loop_closed and waited >= self._sil.command_timeout_s and self._mpc_gone():
             self._gone_since = now if self._gone_since is None else self._gone_since
             if now - self._gone_since >= self._sil.command_timeout_s:
                 self._gone_since = None
@@ -482,5 +490,7 @@ def main(argv=None):
     return run_node(PlantNode, "plant_node: the 6-DoF plant of the vehicle file and its waves; publishes "
                     f"{ODOM}, {CLOCK}, {DISTURBANCE}, {WRENCH_APPLIED}, {PATH_FLOWN} (and, with the navigation sensors "
                     f"on, {IMU}, {DVL}, {PRESSURE}, {POSITION_FIX}; with thrusters, {THRUST_APPLIED}); subscribes "
-                    f"{WRENCH_CMD} (with thrusters, {THRUST_CMD}).",
+                    f"{WRENCH_CMD} (with thrusters, {THRUST_CMD}); with sil.shared_clock it announces its sample on "
+                    f"{VEHICLE_CLOCK} in place of {CLOCK} and subscribes {CLOCK}. Its topics are in its namespace "
+                    "(/auv by default; -r __ns:=/auv2 moves them).",
                     SECTIONS, argv)

@@ -16,13 +16,15 @@ from rosgraph_msgs.msg import Clock
 
 from auv_msgs_py.core.clock import LAST_TIME_NS
 from auv_msgs_py.ros.qos import SHARED_CLOCK_QOS, WRITER_QOS
-from auv_msgs_py.ros.topics import CLOCK, ODOM, VEHICLE_CLOCK, in_namespace
-from auv_msgs_py.ros.wire import clock_data, read_stamp, read_transforms
+from auv_msgs_py.ros.topics import CLOCK, DIAGNOSTICS, ODOM, VEHICLE_CLOCK, in_namespace
+from auv_msgs_py.ros.wire import clock_data, diagnostic_array_data, read_stamp, read_transforms
+from auv_sim.cli.statuses import EXIT_COMPLETE, EXIT_FAULTS, EXIT_INCOMPLETE, EXIT_SIGNAL_BASE, worst_status
 from auv_sim.graph.bringup import run_fleet, run_graph
 from auv_sim.graph.run_bag import finish_run_bag, open_fleet_bag
 from auv_sim.graph.shared_clock import SharedClock
 from auv_sim.recording.bag import bag_file, read_messages, read_metadata
 from auv_sim.recording.report import make_report
+from auv_sim.recording.run_assembler import RunAssembler
 from auv_sim.sil.metrics import metrics_from_log
 from auv_sim.sil.scenario import load_scenario
 
@@ -101,6 +103,8 @@ def test_two_vehicles_in_one_graph_each_fly_their_lone_runs_trajectory_into_one_
         assert not monitor.faults and log.stop_ns == lone.stop_ns
         for series in ("eta", "nu", "tau"):
             np.testing.assert_array_equal(np.array(getattr(log, series)), np.array(getattr(lone, series)))
+        # Each vehicle's solver records are its own MPC's, not the other's (/diagnostics is global).
+        assert log.iterations == lone.iterations and log.status == lone.status
         own, expected = metrics_from_log(log), metrics_from_log(lone)
         assert {k: v for k, v in own.items() if k not in TIMING_KEYS} == \
             {k: v for k, v in expected.items() if k not in TIMING_KEYS}
@@ -109,9 +113,12 @@ def test_two_vehicles_in_one_graph_each_fly_their_lone_runs_trajectory_into_one_
     messages, _ = read_messages(bag_file(tmp_path / "fleet"))
     clock = [read_stamp(m.data) for m in messages if m.topic == CLOCK]
     assert clock and all(b >= a for a, b in zip(clock, clock[1:])) and clock[-1] == max(log.stop_ns for log, _ in fleet)
-    odometry = {ns: {read_stamp(m.data) for m in messages if m.topic == in_namespace(ODOM, ns)} for ns, _ in vehicles}
+    odometry = {ns: [(read_stamp(m.data), m.log_time) for m in messages if m.topic == in_namespace(ODOM, ns)]
+                for ns, _ in vehicles}
     for (namespace, _), (log, _) in zip(vehicles, fleet):
-        assert max(odometry[namespace]) == log.stop_ns
+        assert max(stamp for stamp, _ in odometry[namespace]) == log.stop_ns
+        # The barrier: a sample is published only once /clock has reached it (the recorder logs at /clock).
+        assert all(logged >= stamp for stamp, logged in odometry[namespace])
     frames = {(t.parent, t.child) for m in messages if m.topic in ("/tf", "/tf_static")
               for t in read_transforms(m.data)}
     assert frames == {("map", "auv1/odom"), ("auv1/odom", "auv1/base_link"),
@@ -143,12 +150,34 @@ def test_the_command_line_flies_two_vehicles_with_their_own_settings(short_missi
     assert all((tmp_path / "fleet" / name / "metrics.json").is_file() for name in ("auv1", "auv2"))
 
 
+def test_a_vehicles_log_takes_its_own_nodes_diagnostics_and_the_launchers_not_another_vehicles():
+    """/diagnostics is global: another vehicle's fault must not end this one's run or count in its faults."""
+    def fault_from(node, stamp):
+        return diagnostic_array_data(stamp, [(b"\x02", node, "plant diverged", "auv", {"fault": "plant_diverged"})])
+
+    run = RunAssembler("/auv1")
+    run.add(DIAGNOSTICS, fault_from("/auv2/plant", 1_000_000_000))
+    assert run.diverged_stamp() is None and not run.faults
+    run.add(DIAGNOSTICS, fault_from("/auv1/plant", 2_000_000_000))
+    run.add(DIAGNOSTICS, fault_from("/recorder", 3_000_000_000))      # the launcher's, every vehicle's
+    assert run.diverged_stamp() == 2_000_000_000 and [f[1] for f in run.faults] == ["/auv1/plant", "/recorder"]
+
+
+def test_the_worst_exit_status_is_the_most_severe_not_the_largest():
+    assert worst_status([EXIT_COMPLETE, EXIT_FAULTS]) == EXIT_FAULTS
+    assert worst_status([EXIT_FAULTS, EXIT_INCOMPLETE]) == EXIT_INCOMPLETE      # 1 is worse than 3
+    assert worst_status([EXIT_INCOMPLETE, EXIT_SIGNAL_BASE + 2]) == EXIT_SIGNAL_BASE + 2
+
+
 @pytest.mark.parametrize("arguments, named", [
     (["--vehicles", "2", "--processes"], "--processes: several vehicles"),
     (["--vehicles", "2", "--vehicle-set", "3:waves.seed=4"], "--vehicle-set '3:waves.seed=4'"),
     (["--vehicle-set", "2:waves.seed=4"], "--vehicle-set: needs --vehicles 2 or more"),
     (["--vehicles", "2", "--vehicle-set", "2:waves.seed=-4"], "vehicle 2: paper: waves.seed"),
     (["--vehicles", "0"], "--vehicles: expected 1..16"),
+    (["--vehicles", "2", "--set", "sil.lockstep=false"], "vehicle 1: sil.lockstep: false"),
+    (["--vehicles", "2", "--namespace", "/"], "--namespace /: vehicle 1's namespace '1'"),
+    (["--vehicles", "2", "--vehicle-set", "2:nokey"], "--vehicle-set '2:nokey'"),
 ])
 def test_a_bad_fleet_is_refused_before_ros_starts_naming_the_option(arguments, named):
     done = subprocess.run([AUV_SIL, "run", "--no-record", *arguments], capture_output=True, text=True, timeout=120,

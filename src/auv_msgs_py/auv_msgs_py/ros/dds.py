@@ -58,6 +58,10 @@ def use_sil_dds():
 def domain_id_argument(text):
     """A ROS_DOMAIN_ID given on a command line (an argparse type): 0..MAX_DOMAIN_ID, refused at once otherwise."""
     import argparse
-    if not (text.isdigit() and int(text) <= MAX_DOMAIN_ID):
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or not 0 <= value <= MAX_DOMAIN_ID:
         raise argparse.ArgumentTypeError(f"expected 0..{MAX_DOMAIN_ID} (ROS_DOMAIN_ID), got {text!r}")
-    return int(text)
+    return value

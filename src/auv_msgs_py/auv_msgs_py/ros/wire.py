@@ -470,14 +470,23 @@ def odometry_transform(data):
     return Transform(stamp, ODOM_FRAME, BODY_FRAME, pose[:3], pose[3:])
 
 
-def odometry_transform_data(data):
-    """/tf's message for one serialized odometry: a TFMessage holding its odom -> base_link Transform."""
-    return transforms_data([odometry_transform(data)])
+def odometry_transform_data(data, prefix=""):
+    """/tf's message for one serialized odometry: a TFMessage holding its odom -> base_link Transform, the two
+    frames with `prefix` (one of several vehicles': frame_prefix)."""
+    transform = odometry_transform(data)
+    return transforms_data([Transform(transform.stamp_ns, prefix + transform.parent, prefix + transform.child,
+                                      transform.translation, transform.rotation)])
 
 
-def static_transform_data(stamp):
-    """/tf_static's message: map -> odom (the identity ODOM_IN_MAP) stamped `stamp` [ns]."""
-    return transforms_data([Transform(stamp, MAP_FRAME, ODOM_FRAME, *ODOM_IN_MAP)])
+def static_transform_data(stamp, prefix=""):
+    """/tf_static's message: map -> odom (the identity ODOM_IN_MAP) stamped `stamp` [ns], odom with `prefix`."""
+    return transforms_data([Transform(stamp, MAP_FRAME, prefix + ODOM_FRAME, *ODOM_IN_MAP)])
+
+
+def frame_prefix(namespace):
+    """The prefix of a vehicle's own frames where several share a transform tree, as REP 105 has it for several
+    robots: its namespace ('/auv2' gives 'auv2/': map -> auv2/odom -> auv2/base_link)."""
+    return namespace.strip("/") + "/"
 
 
 def read_transforms(data):

@@ -29,7 +29,8 @@ from auv_sim.cli.scenario_commands import report_command, run_command, simulate_
 from auv_sim.cli.statuses import EXIT_BAD_INPUT, EXIT_COMPLETE, EXIT_STATUSES
 from auv_sim.sil.provenance import checkout, environment
 
-MAX_VEHICLES = 16           # --vehicles: one process flies them all on one executor
+# --vehicles: one process flies them all on one executor; a bound on its load (16 graphs of 4 nodes), not a design limit
+MAX_VEHICLES = 16
 
 
 class _Parser(argparse.ArgumentParser):

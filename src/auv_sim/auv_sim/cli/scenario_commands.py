@@ -12,7 +12,7 @@ from pathlib import Path
 from auv_guidance.core.los import parse_length
 from auv_msgs_py.core.params import ConfigError, deep_merge
 from auv_msgs_py.core.vehicle import Vehicle
-from auv_sim.cli.statuses import EXIT_COMPLETE, EXIT_INCOMPLETE, EXIT_SIGNAL_BASE, exit_status
+from auv_sim.cli.statuses import EXIT_COMPLETE, EXIT_INCOMPLETE, EXIT_SIGNAL_BASE, exit_status, worst_status
 from auv_sim.sil.metrics import Faults, failure_reason, metrics_from_log
 from auv_sim.sil.overrides import nest, parse_set_option
 from auv_sim.sil.provenance import describe, environment
@@ -172,6 +172,7 @@ def run_command(args):
 def fleet_scenarios(args):
     """--vehicles: [(namespace, Scenario)] of each vehicle: the options' scenario, vehicle i's wave seed the seed
     + i - 1 and its --vehicle-set overrides on top, in the namespace --namespace + i."""
+    from auv_msgs_py.ros.topics import check_namespace
     if args.vehicles < 2:
         raise ConfigError(f"--vehicle-set: needs --vehicles 2 or more, got --vehicles {args.vehicles}")
     for option, given in (("--processes", args.processes), ("--unconfigured", args.unconfigured),
@@ -184,7 +185,10 @@ def fleet_scenarios(args):
         index, separator, setting = text.partition(":")
         if not separator or not index.isdigit() or int(index) not in own:
             raise ConfigError(f"--vehicle-set {text!r}: expected I:KEY=VALUE with I a vehicle, 1..{args.vehicles}")
-        key, value = parse_set_option(setting)
+        try:
+            key, value = parse_set_option(setting)
+        except ConfigError as exc:
+            raise ConfigError(f"--vehicle-set {text!r}: {exc}") from None
         own[int(index)][key] = value
     length = load_scenario(args.preset).vehicle.length if args.rho_c is not None else None
     common = scenario_overrides(args, length)
@@ -199,13 +203,20 @@ def fleet_scenarios(args):
             raise ConfigError(f"vehicle {i}: {exc}") from exc
         if reason := scenario.plain_loop_only():
             raise ConfigError(f"vehicle {i}: {reason}")
-        vehicles.append((f"{args.namespace.rstrip('/')}{i}", scenario))
+        if not scenario.parameters["sil"]["lockstep"]:
+            raise ConfigError(f"vehicle {i}: sil.lockstep: false: several vehicles share the graph's clock in "
+                              "lockstep only")
+        namespace = f"{args.namespace.rstrip('/')}{i}"
+        try:
+            vehicles.append((check_namespace(namespace), scenario))
+        except ValueError as exc:
+            raise ConfigError(f"--namespace {args.namespace}: vehicle {i}'s {exc}") from None
     return vehicles
 
 
 def _run_fleet(args):
     """`auv-sil run --vehicles N`: every vehicle in one graph and one bag, each one's outcome printed (with --json
-    {namespace: metrics}); the exit status the worst of theirs (the highest)."""
+    {namespace: metrics}); the exit status the worst of theirs (statuses.worst_status)."""
     from auv_msgs_py.ros.node_support import StopRequest
     from auv_sim.graph.bringup import run_fleet
     from auv_sim.graph.failure import GraphFailure
@@ -228,9 +239,15 @@ def _run_fleet(args):
             outcomes = run_fleet(vehicles, domain_id=args.domain_id, bag=bag, stop=stop)
         except GraphFailure as exc:
             print(f"auv-sil: the graph failed: {exc}", file=sys.stderr)
+            faults = exc.faults or Faults()
+            print(f"  {'faults':24s} {faults.summary()}")
             if bag is not None:
                 for namespace, _ in vehicles:
                     finish_run_bag(bag, failure=str(exc), namespace=namespace)
+            if args.json:       # no sample to make metrics from, but never an empty outcome
+                failed = {"mission_complete": False, "failure": str(exc), "faults": faults.as_dict(),
+                          "environment": environment()}
+                args.json.write_text(json.dumps({ns: failed for ns, _ in vehicles}, indent=2) + "\n")
             return EXIT_SIGNAL_BASE + stop.signal if stop.signal else EXIT_INCOMPLETE
         statuses, everything = [], {}
         for (namespace, scenario), (log, _) in zip(vehicles, outcomes):
@@ -255,7 +272,7 @@ def _run_fleet(args):
             make_report(bag.directory)
             reports = ", ".join(str(bag.directory / vehicle_directory(ns) / "report.md") for ns, _ in vehicles)
             print(f"recorded {bag.message_count} messages to {bag.directory}; reports: {reports}")
-        return max(statuses)
+        return worst_status(statuses)
 
 
 def _live_server(args):
@@ -271,14 +288,14 @@ def _live_server(args):
 
 
 def report_command(args):
-    from auv_sim.recording.bag import BagError
+    from auv_sim.recording.bag import BagError, bag_vehicles, read_metadata
     from auv_sim.recording.report import make_report, vehicle_directory
     try:
         made = make_report(args.bag)
     except BagError as exc:
         raise ConfigError(str(exc)) from exc
     # A bag of several vehicles gives each one's report in a directory of its own.
-    reports = {None: made} if "faults" in made else made
+    reports = made if bag_vehicles(read_metadata(args.bag).get("custom_data") or {}) else {None: made}
     for namespace, metrics in reports.items():
         where = args.bag if namespace is None else args.bag / vehicle_directory(namespace)
         print(f"{where}: report.md, metrics.json and figures written")

@@ -28,6 +28,12 @@ EXIT_STATUSES = {
 }
 
 
+def worst_status(statuses):
+    """The most severe of several runs' exit statuses: a signal, then incomplete, then faults, then complete."""
+    rank = {EXIT_COMPLETE: 0, EXIT_FAULTS: 1, EXIT_INCOMPLETE: 2}
+    return max(statuses, key=lambda status: rank.get(status, 3))
+
+
 def exit_status(log):
     """The exit status a run's log calls for: 128 + the signal that stopped it, else incomplete,
     else faults or complete."""

@@ -20,6 +20,7 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass
+from typing import Optional
 
 import rclpy
 from rclpy.experimental import EventsExecutor
@@ -71,13 +72,13 @@ SETTLE_IGNORED = (DIAGNOSTICS, MISSION_STATUS)
 @dataclass
 class GraphVehicle:
     """One vehicle of a graph: its namespace and scenario, the parameters its nodes get, and the launcher's
-    monitor and newest-sample reader of its topics."""
+    monitor and newest-sample reader of its topics (each None until the graph has made it)."""
 
     namespace: str
     scenario: Scenario
-    parameters: dict = None
-    monitor: Monitor = None
-    newest: NewestSample = None
+    parameters: Optional[dict] = None
+    monitor: Optional[Monitor] = None
+    newest: Optional[NewestSample] = None
 
 
 def _vehicle_parameters(scenario, recorded, shared_clock):
@@ -331,7 +332,12 @@ def _fly(graph, runs, progress, interrupt):
     started = time.monotonic()
 
     def flying():
-        return [run for run in runs if not run.finished()]
+        """The runs still flying; each one that has come to its end is given its wall time then."""
+        left = [run for run in runs if not run.finished()]
+        for run in runs:
+            if run.stop is not None and run.wall_time_s is None:
+                run.wall_time_s = time.monotonic() - started
+        return left
 
     def interrupted():
         return interrupt is not None and interrupt.requested
@@ -341,6 +347,7 @@ def _fly(graph, runs, progress, interrupt):
             last = [run.monitor.latest_stamp for run in left]
             # Left unconfigured, the plant announces t_0 when activated and steps once every node is active.
             timeout = math.inf if not any(last) and graph.unconfigured else STALL_TIMEOUT_S
+
             def moved_on(left=left, last=last):
                 return interrupted() or any(run.finished() or run.monitor.latest_stamp != stamp
                                             for run, stamp in zip(left, last))
@@ -353,8 +360,6 @@ def _fly(graph, runs, progress, interrupt):
             for run, stamp in zip(left, last):
                 if run.start_up_s is None and stamp is not None and run.monitor.latest_stamp != stamp:
                     run.start_up_s = now - started
-                if run.stop is not None and run.wall_time_s is None:
-                    run.wall_time_s = now - started
     except GraphFailure as exc:
         for run in runs:
             run.failure = str(exc)

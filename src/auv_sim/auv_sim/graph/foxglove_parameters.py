@@ -3,7 +3,7 @@ follows the parameters of the graph's nodes (every node on the domain that has p
 services: plant, guidance, mpc, the monitor, the recorder or bridge; in-process or node processes alike).
 
 They are named as the ROS foxglove_bridge names them, "<fully qualified node name>.<parameter
-name>" ("/mpc.mpc.q"). A FoxgloveParameters node in the graph's context is their client: the
+name>" ("/auv/mpc.mpc.q"). A FoxgloveParameters node in the graph's context is their client: the
 server's threads (a ParameterListener, which auv_sim.graph.foxglove_bridge.LiveServer starts its
 server with) send the requests on the nodes' parameter services and wait for the answers, which
 the graph's executor takes on its own thread (never spun from here), for at most
@@ -84,7 +84,7 @@ def to_foxglove(full_name, value):
     Parameters
     ----------
     full_name : str
-        The client's name of the parameter ("/mpc.mpc.q").
+        The client's name of the parameter ("/auv/mpc.mpc.q").
     value : rcl_interfaces.msg.ParameterValue
         Its value, as the node's parameter services answer it.
 

@@ -123,7 +123,7 @@ class Monitor(RunAssembler, Node):
 
     def __init__(self, vehicle_namespace=VEHICLE_NAMESPACE, **kwargs):
         Node.__init__(self, "sil_monitor", **kwargs)
-        RunAssembler.__init__(self)
+        RunAssembler.__init__(self, vehicle_namespace)
         self._diagnostics = Diagnostics(self)
         self._reported = 0
         self.heard = dict.fromkeys(self.topics, 0)     # messages received per topic (for the settle wait)

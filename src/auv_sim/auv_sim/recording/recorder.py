@@ -31,7 +31,6 @@ odometry), so the bag is the same on either machine.
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from auv_msgs_py.core.frames import MAP_FRAME, ODOM_FRAME, ODOM_IN_MAP
 from auv_msgs_py.ros.conversions import BadMessage
 from auv_msgs_py.ros.node_support import Diagnostics
 from auv_msgs_py.ros.qos import TRANSFORM_WRITER_QOS, listener_qos, requested_for
@@ -51,11 +50,11 @@ from auv_msgs_py.ros.topics import (
     type_name,
 )
 from auv_msgs_py.ros.wire import (
-    Transform,
+    frame_prefix,
     later_clock,
-    odometry_transform,
+    odometry_transform_data,
+    read_stamp,
     static_transform_data,
-    transforms_data,
 )
 from auv_sim.recording.bag import BagWriter, offered_profile
 
@@ -78,8 +77,7 @@ class Recorder(Node):
                                            for t in (*TOPIC_TYPES, *TRANSFORM_TOPICS))))
         self._graph_topics = {in_namespace(topic, ns): topic for ns in vehicles for topic in TOPIC_TYPES}
         # Each vehicle's odometry, and the prefix of its frames in the transform tree (none for a vehicle alone).
-        self._odometry = {in_namespace(ODOM, ns): (ns.strip("/") + "/" if len(vehicles) > 1 else "")
-                          for ns in vehicles}
+        self._odometry = {in_namespace(ODOM, ns): (frame_prefix(ns) if len(vehicles) > 1 else "") for ns in vehicles}
         self._subscribed = {}
         self._types = {}                # topic -> its type's name, for the bag once its first message comes
         # The transform topics made from /auv/odom (none when the odometry is not recorded: then they are
@@ -138,18 +136,14 @@ class Recorder(Node):
         """/tf_static (once for each vehicle, first) and /tf of one odometry message, at its log time, the vehicle's
         frames with `prefix`; an odometry that places no base_link in map gives none."""
         try:
-            transform = odometry_transform(odometry)
+            tree = odometry_transform_data(odometry, prefix)
         except BadMessage:
             return
         if TF_STATIC in self._transforms and prefix not in self._static_written:
             self._static_written.add(prefix)
-            self._record(TF_STATIC, static_transform_data(transform.stamp_ns) if not prefix else transforms_data(
-                [Transform(transform.stamp_ns, MAP_FRAME, prefix + ODOM_FRAME, *ODOM_IN_MAP)]))
+            self._record(TF_STATIC, static_transform_data(read_stamp(odometry), prefix))
         if TF in self._transforms:
-            if prefix:
-                transform = Transform(transform.stamp_ns, prefix + transform.parent, prefix + transform.child,
-                                      transform.translation, transform.rotation)
-            self._record(TF, transforms_data([transform]))
+            self._record(TF, tree)
 
     def _record(self, topic, data):
         if self.failure or self.bag.closed:

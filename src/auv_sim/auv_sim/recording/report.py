@@ -56,9 +56,9 @@ def load_run(directory, namespace=None):
     if namespace is not None:
         custom = vehicle_custom_data(custom, namespace)
     messages, _ = read_messages(bag_file(directory))
-    run = RunAssembler()
     # The vehicle's topics as recorded (in its namespace), each read under the name the assembler knows it by.
     namespace = bag_namespace(custom)
+    run = RunAssembler(namespace)
     expected = {in_namespace(topic, namespace): (topic, type_name(TOPIC_TYPES[topic])) for topic in RunAssembler.topics}
     status = in_namespace(MISSION_STATUS, namespace)
     for message in messages:

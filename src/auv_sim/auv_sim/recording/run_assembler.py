@@ -36,6 +36,7 @@ from auv_msgs_py.ros.topics import (
     ODOM,
     REFERENCE,
     THRUST_APPLIED,
+    VEHICLE_NAMESPACE,
     WRENCH_APPLIED,
 )
 from auv_msgs_py.ros.wire import (
@@ -58,12 +59,15 @@ class RunAssembler:
     skipped here as the nodes skip them. Faults come from /diagnostics: an entry whose
     `fault` value names a kind of FAULT_KINDS is one event; `drop TOPIC | REASON` values
     are a node's cumulative counts of refused messages (a respawned node counts from 0 again).
+    /diagnostics is the graph's, global: of its statuses only the vehicle's are taken, those of the nodes in its
+    `namespace` and of nodes in the root namespace (the launcher's monitor, the recorder), never another vehicle's.
     """
 
     topics = (ODOM, GROUND_TRUTH, WRENCH_APPLIED, THRUST_APPLIED, DISTURBANCE, DISTURBANCE_ESTIMATE, REFERENCE,
               DIAGNOSTICS, MISSION_STATUS)
 
-    def __init__(self):
+    def __init__(self, namespace=VEHICLE_NAMESPACE):
+        self._vehicle_prefix = namespace.rstrip("/") + "/"
         self.states, self.applied, self.disturbance, self.references, self.solver = {}, {}, {}, {}, {}
         self.estimates = {}             # stamp -> the MPC node's observer's d_hat, when it has one
         self.thrust = {}                # stamp -> the thrusts a thruster vehicle's plant delivered [N]
@@ -117,6 +121,8 @@ class RunAssembler:
         except BadMessage:
             return
         for entry in statuses:
+            if not (entry.name.startswith(self._vehicle_prefix) or entry.name.count("/") <= 1):
+                continue                # another vehicle's node
             values = entry.values
             try:
                 solve = None if "solve_time_s" not in values else (
