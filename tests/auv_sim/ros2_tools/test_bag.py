@@ -230,8 +230,12 @@ def test_recorder_stopped_by_a_signal_finalizes_the_bag(tmp_path, domain_id, sho
     line = recorder.stdout.readline()
     while line and "recording" not in line:             # wait until it listens (and handles signals)
         line = recorder.stdout.readline()
+    # Free-running at real time: the graph waits for no reader it does not count (its streams are volatile), and
+    # in lockstep the short mission could be flown before the recorder's readers had matched its writers.
+    scenario = load_scenario("paper", {"guidance": {"mission_file": str(short_mission)},
+                                       "simulation": {"t_max_s": 120.0}, "sil": {"lockstep": False}})
     try:
-        with Graph(short_run(short_mission, t_max_s=120.0), domain_id=domain_id) as graph:
+        with Graph(scenario, domain_id=domain_id) as graph:
             graph.spin_until(lambda: graph.monitor.complete_stamp() is not None, 120.0)
             recorder.send_signal(stop_signal)
             output, _ = recorder.communicate(timeout=30)
