@@ -26,7 +26,8 @@ thrust clipped to its limits), its clipping said on /diagnostics (`allocation_cl
 report (`controller.thruster_telemetry`, auv_mpc.core.thruster_faults; lockstep only) the node also reads
 /auv/thrust_applied and takes the report of each sample it commanded before it plans the next, as the plain
 loop does; a thruster that stopped is planned without from then on (and found again by a respawned node at its
-first command).
+first command), each solve's record naming those it planned without (`thrusters_stopped`, counted in the run's
+metrics).
 
 Latency-aware control (`controller.latency.enabled`, auv_mpc.core.latency) free-running
 (`sil.lockstep: false`): each odometry's age is its header.stamp against the node's clock (sim
@@ -63,6 +64,7 @@ from auv_msgs_py.ros.conversions import (
     ALLOCATION_CLIPPED_KEY,
     REFERENCE_KEY,
     REFERENCE_STAMP_KEY,
+    THRUSTERS_STOPPED_KEY,
     BadMessage,
     reference_text,
 )
@@ -149,6 +151,7 @@ class MpcNode(ManagedNode):
         self._telemetry = choice.thruster_telemetry
         self._commanded = None          # (sample stamp [ns], the thrusts commanded over it [N]) of the last solve
         self._reported = None           # the stamp [ns] of the last sample whose report was taken
+        self._stopped = set()           # the thrusters the report said stopped: planned without since
         if self._telemetry:
             self.create_subscription(JointState, relative(THRUST_APPLIED), self.when_active(self._on_thrust_report),
                                      INPUT_QOS, raw=True)
@@ -209,6 +212,7 @@ class MpcNode(ManagedNode):
             return                      # not of the last command (a respawned node's first), or taken already
         stopped = self._mpc.take_thruster_report(self._commanded[1], delivered)
         self._reported = stamp
+        self._stopped |= stopped
         if stopped:
             self.get_logger().warning(f"thruster(s) {', '.join(self._thrusters.names[i] for i in sorted(stopped))} "
                                       f"stopped over the sample of t = {stamp * 1e-9:.2f} s: planned without")
@@ -314,12 +318,14 @@ class MpcNode(ManagedNode):
             now = round(self.get_clock().now().nanoseconds / self._sample_ns)
             eta, nu = self._mpc.present(eta, nu, min(round(stamp / self._sample_ns), now), now)
         result = self._mpc.solve(eta, nu, y_ref)
-        setpoints, allocation = None, {}
+        setpoints, thruster_record = None, {}
         if self._thrusters is not None:
             thrust = getattr(result, "thrust", None)    # the MPC's, planned in thruster space
             if thrust is None:                          # the PID's tau, allocated as the plain loop's plant does
                 thrust, clipped = self._thrusters.allocate(result.tau)
-                allocation = {ALLOCATION_CLIPPED_KEY: clipped}
+                thruster_record = {ALLOCATION_CLIPPED_KEY: clipped}
+            if self._telemetry:
+                thruster_record[THRUSTERS_STOPPED_KEY] = " ".join(str(index) for index in sorted(self._stopped))
             setpoints = thrust_data(thrust, self._thrusters.names, stamp)
             self._commanded = (stamp, thrust)
         self._solved = (stamp, wrench_data(result.tau, stamp), setpoints)
@@ -333,7 +339,7 @@ class MpcNode(ManagedNode):
             "stamp_ns": stamp, "solve_time_s": result.solve_time, "iterations": result.iterations,
             "fallback": result.fallback, "restarted": result.restarted,
             "worst_case_cost": result.worst_case_cost, "refused_references": self._refused,
-            REFERENCE_STAMP_KEY: reference_stamp, REFERENCE_KEY: reference_text(y_ref), **allocation})
+            REFERENCE_STAMP_KEY: reference_stamp, REFERENCE_KEY: reference_text(y_ref), **thruster_record})
 
     def _publish(self, wrench, setpoints):
         """A sample's answer: the thruster setpoints first (what a thruster vehicle's plant waits for), then

@@ -164,3 +164,7 @@ def test_the_lockstep_graph_flies_thruster_faults_as_the_plain_loop_does(domain_
     assert_bit_for_bit(graph_log, plain)
     thrust = np.asarray(plain.thrust)
     assert np.all(thrust[50:, 2] == 0.0) and np.any(thrust[:50, 2] != 0.0)     # failed from 5 s (sample 50) on
+    # The stop each counts, from its own record (the graph's from the MPC node's /diagnostics): planned without
+    # from the sample after the one it stopped in, and nothing counted without the report.
+    assert graph_log.thrusters_planned_without == plain.thrusters_planned_without
+    assert plain.thrusters_planned_without == ([(2, pytest.approx(5.1))] if telemetry else None)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from auv_msgs_py.core.params import nest
+from auv_sim.sil.metrics import metrics_from_log
 from auv_sim.sil.scenario import load_scenario
 from auv_sim.sil.simulation import simulate
 
@@ -26,6 +27,8 @@ def test_with_no_thruster_stopping_the_run_is_the_one_without_telemetry_bit_for_
     without, with_telemetry = fly(False, **losses), fly(True, **losses)
     for name in ("eta", "tau", "thrust"):
         assert np.array_equal(np.asarray(getattr(without, name)), np.asarray(getattr(with_telemetry, name))), name
+    thrusters = metrics_from_log(with_telemetry)["thrusters"]
+    assert (thrusters["stops_detected"], thrusters["first_stop_detected_s"]) == (0, None)
 
 
 @pytest.mark.validation
@@ -41,5 +44,10 @@ def test_a_vertical_thruster_failing_at_cruise_rolls_the_rov_past_the_limit_unle
         log = fly(telemetry, **failure)
         after = np.asarray(log.time) >= 20.0
         rolls[telemetry] = float(np.degrees(np.max(np.abs(np.asarray(log.eta)[after, 3]))))
+        thrusters = metrics_from_log(log)["thrusters"]
+        if telemetry:       # the run's metrics count the stop the MPC learnt of, from the sample after it
+            assert (thrusters["stops_detected"], thrusters["first_stop_detected_s"]) == (1, pytest.approx(20.1))
+        else:               # and without the report say nothing of it (its rows keep their columns)
+            assert "stops_detected" not in thrusters and "first_stop_detected_s" not in thrusters
     assert rolls[False] > ROLL_LIMIT_DEG > rolls[True]
     assert rolls[True] < 0.5 * rolls[False], rolls

@@ -184,6 +184,9 @@ PARAMETER_CHANGES_KEY = "parameter_changes"
 # A thruster vehicle flown by a controller that commands a generalised force (the PID): the MPC node's record
 # of each solve says whether allocating it to the thrusters had to clip a thrust (the run log counts them).
 ALLOCATION_CLIPPED_KEY = "allocation_clipped"
+# controller.thruster_telemetry: the MPC node's record of each solve names the thrusters it planned without
+# (their indices, space-separated; empty when none has stopped): the run log takes the first solve of each.
+THRUSTERS_STOPPED_KEY = "thrusters_stopped"
 
 
 def reference_text(y_ref):

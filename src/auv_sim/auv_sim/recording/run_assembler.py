@@ -23,6 +23,7 @@ from auv_msgs_py.ros.conversions import (
     PARAMETER_CHANGES_KEY,
     REFERENCE_KEY,
     REFERENCE_STAMP_KEY,
+    THRUSTERS_STOPPED_KEY,
     BadMessage,
     mission_progress_from_values,
     reference_from_text,
@@ -72,6 +73,8 @@ class RunAssembler:
         self.estimates = {}             # stamp -> the MPC node's observer's d_hat, when it has one
         self.thrust = {}                # stamp -> the thrusts a thruster vehicle's plant delivered [N]
         self.solved_references = {}     # stamp -> the reference the MPC solved that sample for (its record)
+        self.planned_without = None     # stamp -> the thrusters the MPC planned that sample without (its record,
+        #                                 controller.thruster_telemetry); None when no record says
         self.truth = {}                 # /auv/ground_truth by stamp: with navigation errors, the log's state
         self.progress = []              # MissionProgress, in stamp order
         self.faults = []                # (stamp, node, message) of every ERROR on /diagnostics
@@ -136,6 +139,8 @@ class RunAssembler:
                 first = int(values[FIRST_DROP_KEY]) if values.get(FIRST_DROP_KEY) else stamp
                 changes = ([ParameterChange(**change) for change in json.loads(values[PARAMETER_CHANGES_KEY])]
                            if PARAMETER_CHANGES_KEY in values else None)
+                stopped = (tuple(int(index) for index in values[THRUSTERS_STOPPED_KEY].split())
+                           if solve and THRUSTERS_STOPPED_KEY in values else None)
             except (ValueError, KeyError, TypeError):
                 continue                # not one of this project's records: nothing of it is taken
             if changes:
@@ -144,6 +149,10 @@ class RunAssembler:
                 self.solver.setdefault(stamp, solve)
             if solved_for is not None:
                 self.solved_references.setdefault(stamp, solved_for)
+            if stopped is not None:
+                if self.planned_without is None:
+                    self.planned_without = {}
+                self.planned_without.setdefault(stamp, stopped)
             if drops:
                 self.drop_reports.append((stamp, entry.name, drops, first))
             kind = values.get("fault")
@@ -189,6 +198,17 @@ class RunAssembler:
         """The stamp of the first plant_diverged event, or None."""
         stamps = [key[2] for key in self.fault_events if key[0] == "plant_diverged"]
         return min(stamps) if stamps else None
+
+    def _first_planned_without(self, stop):
+        """(thruster, time [s]) of the first sample up to `stop` the MPC planned without each stopped thruster, in
+        order (RunLog.thrusters_planned_without); None when its records do not say (no thrusters' report)."""
+        if self.planned_without is None:
+            return None
+        first = {}
+        for stamp in sorted(s for s in self.planned_without if s <= stop):
+            for index in self.planned_without[stamp]:
+                first.setdefault(index, stamp * 1e-9)
+        return sorted(first.items(), key=lambda item: (item[1], item[0]))
 
     def _missing(self, stamp, final):
         return (stamp not in self.states or self._reference(stamp) is None
@@ -259,6 +279,7 @@ class RunAssembler:
                 log.faults.add("solver_restarts", stamp * 1e-9, int(restarted))
         self._add_reported(log.faults, stop)
         log.parameter_changes = self._changes_up_to(stop)
+        log.thrusters_planned_without = self._first_planned_without(stop)
         final = [p for p in self.progress if p.stamp <= stop][-1]
         log.reached = [(index, stamp * 1e-9) for index, stamp in final.reached]
         log.complete = final.complete

@@ -225,7 +225,7 @@ def navigation_metrics(rows, refused, refusal):
             "refused_measurements": int(refused), "first_refusal": refusal}
 
 
-def thruster_metrics(thrust, limits, allocation_clipped):
+def thruster_metrics(thrust, limits, allocation_clipped, planned_without=None):
     """How hard a thruster vehicle's thrusters worked, and how often a force command was clipped.
 
     Parameters
@@ -236,21 +236,29 @@ def thruster_metrics(thrust, limits, allocation_clipped):
         Each thruster's reverse (<= 0) and forward (>= 0) limit [N].
     allocation_clipped : int
         The samples whose generalised-force command had a thrust clipped in its allocation B^+ tau.
+    planned_without : list of (int, float), optional
+        controller.thruster_telemetry: each stopped thruster the MPC learnt of from the thrusters' report, and the
+        time of the first sample it planned without it [s]; None when the report is not read.
 
     Returns
     -------
     dict
         `largest_share_of_limit`: the largest thrust over its own limit in its direction (1: at the
         limit; never above); `samples_at_limit`: the input rows with some thruster within 1e-9 of a
-        limit; `allocation_clipped_samples`.
+        limit; `allocation_clipped_samples`; with the thrusters' report, `stops_detected` (how many thrusters
+        the MPC planned without) and `first_stop_detected_s` (when it first did; None if none stopped).
     """
     reverse, forward = limits
     share = np.where(thrust >= 0.0, np.divide(thrust, forward, out=np.zeros_like(thrust), where=forward > 0.0),
                      np.divide(thrust, reverse, out=np.zeros_like(thrust), where=reverse < 0.0))
     at_limit = (thrust >= forward - 1e-9) | (thrust <= reverse + 1e-9)
-    return {"count": int(thrust.shape[1]), "largest_share_of_limit": float(np.max(share)),
-            "samples_at_limit": int(np.sum(np.any(at_limit, axis=1))),
-            "allocation_clipped_samples": int(allocation_clipped)}
+    metrics = {"count": int(thrust.shape[1]), "largest_share_of_limit": float(np.max(share)),
+               "samples_at_limit": int(np.sum(np.any(at_limit, axis=1))),
+               "allocation_clipped_samples": int(allocation_clipped)}
+    if planned_without is not None:     # only then: the rows of runs without the report keep their columns
+        metrics["stops_detected"] = len(planned_without)
+        metrics["first_stop_detected_s"] = min((t for _, t in planned_without), default=None)
+    return metrics
 
 
 def metrics_from_log(log):
@@ -264,7 +272,8 @@ def metrics_from_log(log):
     if log.navigation:
         metrics["navigation"] = navigation_metrics(log.navigation, log.navigation_refused, log.navigation_refusal)
     if log.thrust:
-        metrics["thrusters"] = thruster_metrics(np.asarray(log.thrust), log.thrust_limits, log.allocation_clipped)
+        metrics["thrusters"] = thruster_metrics(np.asarray(log.thrust), log.thrust_limits, log.allocation_clipped,
+                                                log.thrusters_planned_without)
     metrics["faults"] = log.faults.as_dict()
     # Not a metric: what was retuned while it flew (a run with changes is not its preset as it is).
     metrics["parameter_changes"] = [change.as_dict() for change in log.parameter_changes]

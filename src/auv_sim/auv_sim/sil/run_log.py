@@ -56,6 +56,9 @@ class RunLog:
     thrust: list = field(default_factory=list)
     thrust_limits: tuple = None
     allocation_clipped: int = 0
+    # controller.thruster_telemetry: (thruster index, the time [s] of the first sample planned without it) of
+    # each thruster the thrusters' report said had stopped, in order; None when the report is not read.
+    thrusters_planned_without: list = None
     # The parameters changed while it flew (auv_msgs_py.core.tuning.ParameterChange), in order.
     parameter_changes: list = field(default_factory=list)
     stopped_by: int = None     # the signal (number) that stopped the run, if one did

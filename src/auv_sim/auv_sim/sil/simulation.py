@@ -61,6 +61,8 @@ def simulate(scenario: Scenario):
                  sample_time=scenario.sample_time)
     if world.thrusters is not None:
         log.thrust_limits = (world.thrusters.layout.reverse_limits, world.thrusters.layout.forward_limits)
+    if reported:
+        log.thrusters_planned_without = []
     steps = int(round(scenario.t_max / scenario.sample_time))
     # The authors' loop: the commanded velocity, given to the MPC and written into the plant.
     commanded = np.zeros(6) if scenario.velocity_feedback == "commanded" else None
@@ -130,7 +132,9 @@ def simulate(scenario: Scenario):
             log.thrust.append(sample.thrust)
             log.allocation_clipped += int(sample.allocation_clipped)
             if reported:        # the thrusters' report of the sample: one that stopped is planned without
-                controller.take_thruster_report(result.thrust, sample.thrust)
+                newly = controller.take_thruster_report(result.thrust, sample.thrust)
+                log.thrusters_planned_without.extend(
+                    (index, sample_ns(k + 1, scenario.sample_time) * 1e-9) for index in sorted(newly))
         log.disturbance.append(sample.disturbance)
         if estimating:
             log.disturbance_estimate.append(controller.estimate.copy())
