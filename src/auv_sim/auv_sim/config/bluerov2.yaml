@@ -46,6 +46,12 @@
 #     before the plant allocates it to the thrusters, and the plots draw it.
 #   * waves: the paper's wave force scaled by the mass ratio 13.5 kg / 198 kg = 0.068 (gain, bias
 #     limit and bias rate), so that it accelerates the ROV as the paper's accelerates the Naminow-D.
+#   * controller.observer.bandwidth_radps: 2.5 rad/s on every axis, from the odometry's latency: the
+#     estimate, fed back through the MPC's feedforward, closes a loop around the measurement's delay tau
+#     (0.2 s at the ROV box's 2 samples), and omega tau <= 0.5 rad keeps the phase that delay adds at
+#     the observer's bandwidth within 30 deg. The Naminow-D presets' 1 / Ts = 10 rad/s gives 115 deg
+#     there: with a plant 30 % less damped and 25 % heavier in added mass than the model, the ROV's pitch
+#     (1.3 N m/rad of restoring) then limit-cycles at +-40 deg, 2 samples late (docs/vehicles.md).
 #   * controller.pid: the paper preset's gains, not designed for this vehicle: the MPC is this preset's
 #     controller (the PID's tau, allocated as B^+ tau clipped, is beyond the thrusters in most samples).
 # The rest is paper.yaml.
@@ -122,7 +128,7 @@
         integral_time_s: [0.0, 10.0, 10.0, 10.0, 10.0, 10.0]
       observer:                        # not in the paper: a disturbance observer (auv_mpc/core/observer.py), MPC or PID
         enabled: false
-        bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]   # 1/omega = Ts: docs/robustness.md
+        bandwidth_radps: [2.5, 2.5, 2.5, 2.5, 2.5, 2.5]   # omega tau_max = 0.5 rad at 0.2 s late (header)
         delay_samples: -1                # the odometry's latency: -1, sensors.odometry.delay_samples
       latency:                         # not in the paper: plan from the state predicted to now (auv_mpc.core.latency)
         enabled: false

@@ -9,12 +9,14 @@
 # paper box's scaled to its mission (auv_sim config/bluerov2.yaml says how); the box as first flown, on
 # the paper's LOS and the paper box's missions, is rov-robustness-los.yaml (its rows keep their ids).
 # auv-sil campaign src/auv_sim/auv_sim/config/campaigns/rov-robustness.yaml --out campaigns/rov-robustness
-# 512 samples per variant (Sobol'), 3072 runs; the variants fly in order, latency-aware control's first:
-# the odometry 0.1-0.2 s late capsizes the ROV's MPC without it (its roll has 1 cm of BG to right it),
-# as the harsher box's delay does the Naminow-D's (docs/robustness.md). The first also reads the
-# thrusters' report (controller.thruster_telemetry: a stopped thruster planned without from the next
-# sample), without which a vertical thruster's failure rolls the ROV past 12.5 deg before the late
-# odometry shows it (docs/vehicles.md); the second is the same without it. The PID is the untuned baseline.
+# 512 samples per variant (Sobol'), 3072 runs; the variants fly in order: the best first, then the three
+# the issue names (minimax, nominal + observer, PID + observer), then the best's parts. The best plans
+# from the state predicted to the present (latency-aware control): the odometry 0.1-0.2 s late capsizes
+# the ROV's MPC without it (its roll has 1 cm of BG to right it), as the harsher box's delay does the
+# Naminow-D's (docs/robustness.md). It also reads the thrusters' report (controller.thruster_telemetry: a
+# stopped thruster planned without from the next sample), without which a vertical thruster's failure
+# rolls the ROV past 12.5 deg before the late odometry shows it (docs/vehicles.md); minimax + observer +
+# latency is the same without it. The PID is the untuned baseline.
 # Criteria scaled to the vehicle: a cross-track RMS within rho_c = 1.0 m (about two lengths of its
 # 0.457 m; the Naminow-D's box allows 3.0 m, about one of its lengths), roll within 12.5 deg as there.
 # The missions' turns leave room in it: a waypoint taken rho_s = 1 m before a turn of theta puts the
@@ -31,12 +33,12 @@ t_max_s: 300
 variants:
   minimax+observer+latency+telemetry: {mpc.solver: daqp, controller.observer.enabled: true,
                                        controller.latency.enabled: true, controller.thruster_telemetry: true}
-  minimax+observer+latency: {mpc.solver: daqp, controller.observer.enabled: true, controller.latency.enabled: true}
-  nominal+observer+latency: {mpc.solver: daqp, controller.observer.enabled: true, controller.latency.enabled: true,
-                             mpc.d_bar: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]}
   minimax: {mpc.solver: daqp}
   nominal+observer: {mpc.solver: daqp, controller.observer.enabled: true, mpc.d_bar: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]}
   pid+observer: {controller.type: pid, controller.observer.enabled: true}
+  minimax+observer+latency: {mpc.solver: daqp, controller.observer.enabled: true, controller.latency.enabled: true}
+  nominal+observer+latency: {mpc.solver: daqp, controller.observer.enabled: true, controller.latency.enabled: true,
+                             mpc.d_bar: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]}
 vary:
   waves.seed: {integers: [1, 1000000]}
   plant.model_error.mass_scale: {uniform: [0.9, 1.1]}
