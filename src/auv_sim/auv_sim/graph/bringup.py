@@ -37,7 +37,6 @@ from auv_msgs_py.ros.shm import graph_domain, remove_stale_files
 from auv_msgs_py.ros.topics import (
     DIAGNOSTICS,
     MISSION_STATUS,
-    PARAMETER_EVENTS,
     TOPIC_TYPES,
     TRANSFORM_TOPICS,
     VEHICLE_NAMESPACE,
@@ -146,10 +145,8 @@ class Graph:
             if bag is not None:
                 # With the transform tree (made from /auv/odom on any machine) and rclpy's /parameter_events:
                 # what was set on which node, and when (sim time).
-                spaces = [vehicle.namespace for vehicle in self.vehicles]
-                topics = list(dict.fromkeys(in_namespace(t, ns) for ns in spaces
-                                            for t in (*TOPIC_TYPES, *TRANSFORM_TOPICS, PARAMETER_EVENTS)))
-                self.recorder = self.attach(Recorder(bag, topics=topics, vehicles=spaces, context=self.context,
+                self.recorder = self.attach(Recorder(bag, vehicles=[vehicle.namespace for vehicle in self.vehicles],
+                                                     with_parameter_events=True, context=self.context,
                                                      parameter_overrides=[Parameter("use_sim_time", value=True)]))
             self.live = live            # a LiveServer, fed by the recorder's subscriptions, else by a bridge's
             if live is not None and self.recorder is not None:

@@ -64,17 +64,20 @@ NODE_NAME = "recorder"      # the recorder node's name, in the root namespace
 
 class Recorder(Node):
     """Records `topics` (full names; by default every topic of the graph's vehicles, those in `vehicles`, their
-    namespaces) into `bag`; a topic of theirs is read as the graph's own (its type and listener QoS,
+    namespaces, and `with_parameter_events`: rclpy's /parameter_events, what was set on which node and when) into
+    `bag`; a topic of theirs is read as the graph's own (its type and listener QoS,
     auv_msgs_py.ros.topics), and each one's odometry makes its part of the transform tree. Several vehicles' frames
     are told apart by their namespace, as REP 105 has it for several robots: map -> auv2/odom -> auv2/base_link."""
 
-    def __init__(self, bag: BagWriter, topics=None, vehicles=(VEHICLE_NAMESPACE,), **kwargs):
+    def __init__(self, bag: BagWriter, topics=None, vehicles=(VEHICLE_NAMESPACE,), with_parameter_events=False,
+                 **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self.bag = bag
         self.failure = None
         self._wanted = (list(topics) if topics else
                         list(dict.fromkeys(in_namespace(t, ns) for ns in vehicles
-                                           for t in (*TOPIC_TYPES, *TRANSFORM_TOPICS))))
+                                           for t in (*TOPIC_TYPES, *TRANSFORM_TOPICS)))
+                        + ([PARAMETER_EVENTS] if with_parameter_events else []))
         self._graph_topics = {in_namespace(topic, ns): topic for ns in vehicles for topic in TOPIC_TYPES}
         # Each vehicle's odometry, and the prefix of its frames in the transform tree (none for a vehicle alone).
         self._odometry = {in_namespace(ODOM, ns): (frame_prefix(ns) if len(vehicles) > 1 else "") for ns in vehicles}
