@@ -437,17 +437,17 @@ def test_a_flood_of_bad_messages_changes_nothing_and_every_kind_is_counted(tmp_p
 TIMED_AUV_SIL = """
 import sys, time
 from auv_sim import cli
-from auv_sim.graph import bringup
-run_to_the_end = bringup._run_to_the_end
+from auv_sim.graph import flight
+fly_to_the_end = flight.fly_to_the_end
 
 def timed(graph, *args):
     started = time.time()
-    log = run_to_the_end(graph, *args)
+    log = fly_to_the_end(graph, *args)
     print(f"loop started at {started + log.start_up_s:.6f}, {log.start_up_s:.6f} s after the node processes' spawn",
           flush=True)
     return log
 
-bringup._run_to_the_end = timed
+flight.fly_to_the_end = timed
 sys.exit(cli.main())
 """
 NODE_LOGGERS = ("auv.plant", "auv.guidance", "auv.mpc")     # rcl names a logger by the node's namespace and name

@@ -11,7 +11,8 @@ from rclpy.parameter_client import AsyncParameterClient
 from rosbags.highlevel import AnyReader
 
 from auv_msgs_py.ros.node_support import StopRequest
-from auv_sim.graph.bringup import Graph, _run_to_the_end, run_graph
+from auv_sim.graph.bringup import Graph, run_graph
+from auv_sim.graph.flight import fly_to_the_end
 from auv_sim.graph.run_bag import finish_run_bag, open_run_bag
 from auv_sim.recording.report import load_run
 from auv_sim.sil.scenario import load_scenario
@@ -36,7 +37,7 @@ def fly_setting(scenario, domain_id, parameters, bag=None):
         assert graph.spin_until(lambda: (graph.monitor.latest_stamp or 0) >= SET_AFTER_NS, 60.0)
         future = client.set_parameters_atomically(parameters)
         assert graph.spin_until(future.done, 30.0), "no answer from /mpc"
-        log = _run_to_the_end(graph, None, None)
+        log = fly_to_the_end(graph, None, None)
         if bag is not None:
             finish_run_bag(bag, log)
     return future.result().result, log
@@ -121,7 +122,7 @@ def test_a_scheduled_change_is_set_on_the_nodes_parameters_and_announced(tmp_pat
         {"t_s": 2.0, "set": {"mpc.q": NEW_Q, "guidance.circle_of_acceptance_m": 1.5}}])
     bag = open_run_bag(tmp_path / "bag", scenario)
     with Graph(scenario, domain_id=domain_id, bag=bag) as graph:
-        log = _run_to_the_end(graph, None, None)
+        log = fly_to_the_end(graph, None, None)
         finish_run_bag(bag, log)
         assert list(graph.nodes["/auv/mpc"].get_parameter("mpc.q").value) == NEW_Q
         assert graph.nodes["/auv/guidance"].get_parameter("guidance.circle_of_acceptance_m").value == 1.5
@@ -161,7 +162,7 @@ def test_a_respawned_mpc_flies_on_with_the_values_it_was_tuned_to(tmp_path, doma
         assert ask.done(), "the respawned MPC's parameter services never answered"
         stop = StopRequest(signals=())
         stop.requested = True           # the run ends here: its log to this sample
-        log = _run_to_the_end(graph, None, stop)
+        log = fly_to_the_end(graph, None, stop)
     assert list(ask.result().values[0].double_array_value) == NEW_Q
     assert log.faults.count("node_restarts") == 1
     assert [(c.node, c.name, c.new) for c in log.parameter_changes] == [("mpc", "mpc.q", NEW_Q)]   # once

@@ -15,7 +15,8 @@ from rosbags.highlevel import AnyReader
 from auv_msgs_py.core.clock import sample_ns
 from auv_msgs_py.core.params import nest
 from auv_msgs_py.ros.topics import CONTROL_ODOM, NAVIGATION_EPOCH, NAVIGATION_ODOM, SENSOR_HANDOVER
-from auv_sim.graph.bringup import Graph, _run_to_the_end, run_graph
+from auv_sim.graph.bringup import Graph, run_graph
+from auv_sim.graph.flight import fly_to_the_end
 from auv_sim.graph.run_bag import finish_run_bag, open_run_bag
 from auv_sim.sil.metrics import failure_reason
 from auv_sim.sil.scenario import load_scenario
@@ -99,7 +100,7 @@ def test_a_killed_navigation_node_is_respawned_and_gives_the_same_estimates(doma
         monitor = graph.monitor
         assert graph.spin_until(lambda: (monitor.latest_stamp or 0) >= killed_at_s * 1e9, 120.0)
         os.kill(graph.supervisor.processes["navigation_node"].pid, signal.SIGKILL)
-        log = _run_to_the_end(graph, None, None)
+        log = fly_to_the_end(graph, None, None)
         node_log = graph.supervisor.log_tail("navigation_node", lines=400)
     assert log.fault is None and len(log.eta) == 121
     restarts = log.faults.as_dict()["node_restarts"]
