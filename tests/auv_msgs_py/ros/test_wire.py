@@ -419,6 +419,10 @@ def test_the_transform_tree_is_written_as_a_tfmessage_of_the_odometrys_pose(pose
                                    "tf2_msgs/msg/TFMessage") == data
     (transform,) = wire.read_transforms(data)
     assert transform == wire.Transform(nanoseconds, "odom", "base_link", values[:3], values[3:])
+    # one of several vehicles': the same floats between its own prefixed frames
+    prefixed = wire.odometry_transform_data(odometry, "auv2/")
+    assert wire.read_transforms(prefixed) == [
+        wire.Transform(nanoseconds, "auv2/odom", "auv2/base_link", values[:3], values[3:])]
     static = wire.static_transform_data(nanoseconds)
     assert static == tf_message_bytes([(nanoseconds, "map", "odom", (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0))])
     identity = wire.Transform(nanoseconds, "map", "odom", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))

@@ -472,10 +472,13 @@ def odometry_transform(data):
 
 def odometry_transform_data(data, prefix=""):
     """/tf's message for one serialized odometry: a TFMessage holding its odom -> base_link Transform, the two
-    frames with `prefix` (one of several vehicles': frame_prefix)."""
+    frames with `prefix` (one of several vehicles': frame_prefix). Without a prefix (one vehicle, every odometry
+    the plant publishes) the odometry's own Transform is written, not a renamed copy of it."""
     transform = odometry_transform(data)
-    return transforms_data([Transform(transform.stamp_ns, prefix + transform.parent, prefix + transform.child,
-                                      transform.translation, transform.rotation)])
+    if prefix:
+        transform = Transform(transform.stamp_ns, prefix + transform.parent, prefix + transform.child,
+                              transform.translation, transform.rotation)
+    return transforms_data([transform])
 
 
 def static_transform_data(stamp, prefix=""):
