@@ -381,6 +381,10 @@ class Vehicle:
         self.fast_path = self.symmetric and not self._has_linear_damping
         self.state_derivative = _symmetric_derivative(self) if self.fast_path else None
         self.fast_path_coefficients = np.array(symmetric_coefficients(self)) if self.fast_path else None
+        # chi's coefficients as Python floats, read once: (the damping diagonal, the damping cross terms, W - B,
+        # the restoring moment arm)
+        self._chi_floats = (tuple(self._damping_diag.tolist()), tuple(self._damping_cross.tolist()),
+                            float(self._net_weight), tuple(self._restoring_moment_arm.tolist()))
 
     def coriolis(self, nu):
         """C(nu) = C_RB(nu) + C_A(nu) of the paper's eq. (2), skew-symmetric (Fossen 2021, Ch. 3 and 6).
@@ -484,31 +488,24 @@ class Vehicle:
         ndarray, shape (6,)
             chi(eta, nu), FRD [N, N m].
         """
-        a1x, a1y, a1z, a2x, a2y, a2z = (self.mass @ nu).tolist()
+        a1x, a1y, a1z, a2x, a2y, a2z = self.mass.dot(nu).tolist()     # M @ nu (ndarray.dot: @'s BLAS product)
         u, v, w, p, q, r = nu.tolist()
-        du, dv, dw, dp, dq, dr = self._damping_diag.tolist()
-        yrr, zqq, mww, nvv = self._damping_cross.tolist()
-        force = np.array([
-            q * a1z - r * a1y,
-            r * a1x - p * a1z,
-            p * a1y - q * a1x,
-            v * a1z - w * a1y + q * a2z - r * a2y,
-            w * a1x - u * a1z + r * a2x - p * a2z,
-            u * a1y - v * a1x + p * a2y - q * a2x,
-        ])
+        (du, dv, dw, dp, dq, dr), (yrr, zqq, mww, nvv), wb, (xa, ya, za) = self._chi_floats
         cphi, sphi = math.cos(eta[3]), math.sin(eta[3])
         cth, sth = math.cos(eta[4]), math.sin(eta[4])
-        wb, (xa, ya, za) = self._net_weight, self._restoring_moment_arm.tolist()
         heave = sphi if self.heave_sin_phi else cphi
         roll_rate = abs(q) if self.roll_damping_q else abs(p)
-        force += [du * abs(u) * u + wb * sth,
-                  dv * abs(v) * v + yrr * abs(r) * r - wb * cth * sphi,
-                  dw * abs(w) * w + zqq * abs(q) * q - wb * cth * heave,
-                  dp * roll_rate * p - ya * cth * cphi + za * cth * sphi,
-                  mww * abs(w) * w + dq * abs(q) * q + za * sth + xa * cth * cphi,
-                  nvv * abs(v) * v + dr * abs(r) * r - xa * cth * sphi - ya * sth]
+        # C(nu) nu + (D_n(nu) nu + g(eta)), row by row: the one addition the two rows' arrays were summed with
+        force = np.array([
+            (q * a1z - r * a1y) + (du * abs(u) * u + wb * sth),
+            (r * a1x - p * a1z) + (dv * abs(v) * v + yrr * abs(r) * r - wb * cth * sphi),
+            (p * a1y - q * a1x) + (dw * abs(w) * w + zqq * abs(q) * q - wb * cth * heave),
+            (v * a1z - w * a1y + q * a2z - r * a2y) + (dp * roll_rate * p - ya * cth * cphi + za * cth * sphi),
+            (w * a1x - u * a1z + r * a2x - p * a2z) + (mww * abs(w) * w + dq * abs(q) * q + za * sth + xa * cth * cphi),
+            (u * a1y - v * a1x + p * a2y - q * a2x) + (nvv * abs(v) * v + dr * abs(r) * r - xa * cth * sphi - ya * sth),
+        ])
         if self._has_linear_damping:
-            force += self.linear_damping @ nu
+            force += self.linear_damping.dot(nu)
         return force
 
     def acceleration(self, eta, nu, force):
