@@ -488,7 +488,7 @@ class MinimaxMpc:
         np.subtract(eta, y_ref, out=offset)
         phi, theta, psi = offset[ANGLES].tolist()
         offset[3], offset[4], offset[5] = wrap_float(phi), wrap_float(theta), wrap_float(psi)
-        np.multiply(self._steps, self._jt @ nu, out=self._c)
+        np.multiply(self._steps, self._jt.dot(nu), out=self._c)      # Ts J_k @ nu (ndarray.dot: @'s BLAS product)
         np.add(offset, self._c, out=self._c)
         return entries
 
@@ -683,7 +683,7 @@ class MinimaxMpc:
         if self.thrusters is not None:
             return self._thruster_result(result, eta, nu, y_ref, iterations, restarted, started)
         dnu = result.x[:self._n_u].reshape(-1, 6)
-        tau = self._mass_over_ts @ dnu[0] + chi
+        tau = self._mass_over_ts.dot(dnu[0]) + chi        # (M/Ts) @ dnu_0 + chi
         np.minimum(np.maximum(tau, self._neg_input_bound, out=tau), params.input_bound, out=tau)   # np.clip
         if self._joint_min:     # the QP's objective is the joint minimum: evaluate the worst case at the plan
             worst = self.worst_case_cost(result.x[:self._n_u], *self.prediction(eta, nu, y_ref))

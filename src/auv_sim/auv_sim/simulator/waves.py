@@ -161,7 +161,7 @@ class WaveDisturbance:
         self._drawn += 2 * channels
         noise = [0.0 + self.params.noise_std * z for z in draws[:channels]]
         bias_step = [0.0 + self._bias_step_std * z for z in draws[channels:]]
-        held = (self._a_d @ np.array(self._filter_rows)).tolist()
+        held = self._a_d.dot(np.array(self._filter_rows)).tolist()     # ndarray.dot: @'s BLAS product
         self._filter_rows = [[value + b * w for value, w in zip(row, noise)] for row, b in zip(held, self._b_d_values)]
         self._bias = _bounded([d + step for d, step in zip(self._bias, bias_step)], self.params.bias_limit)
         return force
