@@ -97,10 +97,11 @@ class Plant:
     @input_bound.setter
     def input_bound(self, bound):
         self._input_bound = np.asarray(bound, dtype=float)
-        # saturate on floats where np.clip's result is min and max's: every bound above zero (two floats that
-        # tie are then equal, of one sign; at a zero bound the sign of a zero result is numpy's loop's).
+        # saturate by np.maximum and np.minimum where np.clip's result is theirs: every bound above zero (two
+        # floats that tie are then equal, of one sign; at a zero bound the sign of a zero result is np.clip's
+        # loop's). The lower bound, -bound, kept for them; None where np.clip saturates.
         bounds = self._input_bound.tolist() if self._input_bound.ndim == 1 else []
-        self._float_bound = bounds if bounds and all(value > 0.0 for value in bounds) else None
+        self._lower_bound = -self._input_bound if bounds and all(value > 0.0 for value in bounds) else None
 
     def saturate(self, tau):
         """The input the actuators can deliver: each axis clipped to the bound.
@@ -116,9 +117,10 @@ class Plant:
             tau clipped to +-input_bound, FRD [N, N m].
         """
         tau = np.asarray(tau, dtype=float)
-        if self._float_bound is None or tau.shape != self.input_bound.shape:
-            return np.clip(tau, -self.input_bound, self.input_bound)
-        return np.array([min(max(value, -bound), bound) for value, bound in zip(tau.tolist(), self._float_bound)])
+        if self._lower_bound is None or tau.shape != self._input_bound.shape:
+            return np.clip(tau, -self._input_bound, self._input_bound)
+        saturated = np.maximum(tau, self._lower_bound)
+        return np.minimum(saturated, self._input_bound, out=saturated)
 
     def step(self, tau, disturbance=None, current=None):
         """Advance one control sample under tau (clipped) plus a disturbance; returns applied tau.
