@@ -69,10 +69,17 @@ def state_out_of_bounds(eta, nu):
     'position [0.0, 0.0, 200000.0] beyond +-100000 m'
     """
     eta, nu = float_list(eta), float_list(nu)
-    if (all(map(math.isfinite, eta + nu)) and max(map(abs, eta[:3]), default=0.0) <= POSITION_LIMIT_M
-            and max(map(abs, nu[:3]), default=0.0) <= LINEAR_VELOCITY_LIMIT_MPS
-            and max(map(abs, nu[3:]), default=0.0) <= ANGULAR_VELOCITY_LIMIT_RADPS):
-        return None     # within every bound (the plant's every sample): the checks below, at once
+    if len(eta) == 6 and len(nu) == 6:
+        # Within every bound (the plant's every sample): the checks below at once, each value compared by itself
+        # (a NaN compares false, so a magnitude within its bound is finite too).
+        x, y, z, phi, theta, psi = eta
+        u, v, w, p, q, r = nu
+        if (abs(x) <= POSITION_LIMIT_M and abs(y) <= POSITION_LIMIT_M and abs(z) <= POSITION_LIMIT_M
+                and math.isfinite(phi) and math.isfinite(theta) and math.isfinite(psi)
+                and abs(u) <= LINEAR_VELOCITY_LIMIT_MPS and abs(v) <= LINEAR_VELOCITY_LIMIT_MPS
+                and abs(w) <= LINEAR_VELOCITY_LIMIT_MPS and abs(p) <= ANGULAR_VELOCITY_LIMIT_RADPS
+                and abs(q) <= ANGULAR_VELOCITY_LIMIT_RADPS and abs(r) <= ANGULAR_VELOCITY_LIMIT_RADPS):
+            return None
     if beyond(eta[:3], POSITION_LIMIT_M):
         return f"position {eta[:3]} beyond +-{POSITION_LIMIT_M:g} m"
     if not all(map(math.isfinite, eta[3:])):
