@@ -237,7 +237,9 @@ class MpcParameters:
         return params
 
 
-@dataclass(frozen=True)
+# Not frozen, unlike the parameters' records: one is made every sample, and a frozen dataclass sets each
+# field through object.__setattr__ (some 3 us a record of this size, against 1 us); none is written to.
+@dataclass
 class MpcResult:
     """One MPC step's output (MinimaxMpc.solve).
 

@@ -117,7 +117,9 @@ def read_plant_config(root: Section):
     return PlantConfig(vehicle, sample_time, np.array(input_bound), setup, waves, odometry, navigation)
 
 
-@dataclass(frozen=True)
+# Not frozen, unlike the parameters' records: one is made every sample, and a frozen dataclass sets each
+# field through object.__setattr__ (some 3 us a record of this size, against 1 us); none is written to.
+@dataclass
 class PlantStep:
     """What acted over one sample [t_k, t_k+1).
 
