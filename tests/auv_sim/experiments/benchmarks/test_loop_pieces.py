@@ -1,5 +1,5 @@
-"""The loop-pieces benchmark times what it says: each piece of the plain loop outside the MPC step over a
-run's samples, and the loop's time per sample as the MPC step's and the rest."""
+"""The loop-pieces benchmark times what it says: each piece of the plain loop outside the MPC step's QP solver over
+a run's samples, and the loop's time per sample as the MPC step's and the rest."""
 
 import pytest
 
@@ -7,7 +7,8 @@ from auv_sim.experiments.benchmarks.loop_pieces import loop_pieces, loop_share
 from auv_sim.sil.scenario import load_scenario
 from auv_sim.sil.simulation import simulate
 
-PIECES = ("as_measured", "reference_as_published", "guidance", "waves", "plant_sample", "rk4", "bounds")
+PIECES = ("as_measured", "reference_as_published", "guidance", "chi", "qp_data", "waves", "plant_sample", "rk4",
+          "bounds")
 
 
 def test_every_piece_is_timed_over_every_sample_of_the_run():

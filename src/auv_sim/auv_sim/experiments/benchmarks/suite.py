@@ -47,7 +47,7 @@ def run_benchmarks(domain_id=90, report=print):
     report("latency-aware control at 0-3 samples of age, its prediction in machine code and in Python")
     results["latency_cost"] = latency_cost(scenario, states)
     results["guidance_cost"] = guidance_cost(scenario, states)
-    report("the plain loop's pieces outside the MPC step, alternated, and its time outside the step on DAQP")
+    report("the plain loop's pieces outside the MPC step's solver, alternated, and its time outside the step on DAQP")
     results["loop_pieces"] = loop_pieces(scenario, log)
     results["loop_share"] = loop_share()
     results["retune_cost"] = retune_cost(scenario, states)
@@ -78,8 +78,8 @@ def run_benchmarks(domain_id=90, report=print):
 
 LOOP_PIECES = (("as_measured", "odometry's frames (as_measured)"),
                ("reference_as_published", "the reference's (reference_as_published)"), ("guidance", "guidance"),
-               ("waves", "waves"), ("plant_sample", "the plant's sample"), ("rk4", "of which its RK4"),
-               ("bounds", "the divergence check"))
+               ("chi", "the MPC's chi"), ("qp_data", "its QP data (qp_data)"), ("waves", "waves"),
+               ("plant_sample", "the plant's sample"), ("rk4", "of which its RK4"), ("bounds", "the divergence check"))
 
 
 def _cpu(row):
@@ -124,8 +124,8 @@ def format_results(results):
         f"{law} {row['p50_ms']:.4f} ({guidance['p50_ratio_to_los'][law]:.2f} of los)"
         for law, row in guidance.items() if law != "p50_ratio_to_los")]
     pieces, share = results["loop_pieces"], results["loop_share"]
-    lines += ["", f"The plain loop's pieces outside the MPC step, per call over the {pieces['samples']} samples of the "
-              "paper run, alternated, p50 [us]: " + ", ".join(
+    lines += ["", "The plain loop's pieces outside the MPC step's solver, per call over the "
+              f"{pieces['samples']} samples of the paper run, alternated, p50 [us]: " + ", ".join(
                   f"{label} {1e3 * pieces[name]['p50_ms']:.1f}" for name, label in LOOP_PIECES) +
               f"; the plant's sample less its RK4 {1e3 * pieces['plant_outside_rk4_p50_ms']:.1f}",
               f"In the plain loop on DAQP (the median of {share['runs']} runs): {share['loop_us']:.0f} us per sample, "
