@@ -65,11 +65,10 @@ from scipy import linalg, sparse
 
 from auv_mpc.core.qp_backends import SOLVERS, DaqpBackend, OsqpBackend, QpStructure
 from auv_mpc.core.thruster_faults import stopped_thrusters
-from auv_msgs_py.core.frames import kinematics_matrix, wrap_float
+from auv_msgs_py.core.frames import float_list, kinematics_matrix, wrap_float
 from auv_msgs_py.core.params import ConfigError, Section
 from auv_msgs_py.core.vehicle import Vehicle
 
-ANGLES = slice(3, 6)
 # mpc.disturbance: the paper's minimax (eq. (26)), or the authors' code's joint minimisation
 DISTURBANCES = ("worst_case", "joint_min")
 # Thruster space: the weight of thrusts in B's null space, relative to the least weight W'RW puts on a
@@ -392,21 +391,32 @@ class MinimaxMpc:
         # The sample's data are written into these buffers (qp_data), so that a sample allocates
         # next to nothing: A's values with the constant entries (-I, I, M/Ts) in place and the two
         # copies of G's values as views, the bounds with their open sides in place, Ts J_k with its
-        # structural zeros in place, and c as an (N, 6) array.
+        # structural zeros in place, and c as an (N, 6) array. Where one value goes to two places (G's
+        # values, -c) or two rows are written alike (the input rows' sides), one view holds both, so
+        # that one numpy call writes them.
         self._a_buffer = setup_values.copy()
-        self._g_values = self._a_buffer[:n_g].reshape(self._block_gain.size, g_block_rows.size)
-        self._g_copy = self._a_buffer[n_g + self._n_t:2 * n_g + self._n_t]
-        self._lower = np.concatenate([np.full(self._n_t, -np.inf), np.zeros(self._n_t + self._n_u)])
-        self._upper = np.concatenate([np.zeros(self._n_t), np.full(self._n_t, np.inf), np.zeros(self._n_u)])
-        self._lower_inputs = self._lower[2 * self._n_t:].reshape(nu_h, width)
-        self._upper_inputs = self._upper[2 * self._n_t:].reshape(nu_h, width)
+        # G's two copies, n_g + n_t apart in A's values: (2, blocks, block entries)
+        self._g_values = (self._a_buffer[:2 * (n_g + self._n_t)].reshape(2, n_g + self._n_t)[:, :n_g]
+                          .reshape(2, self._block_gain.size, g_block_rows.size))
+        self._block_gains = self._block_gain[:, None]
+        n_rows = 2 * self._n_t + self._n_u
+        self._bounds = np.zeros((2, n_rows))          # [l; u], each row contiguous as the backends take it
+        self._lower, self._upper = self._bounds
+        self._lower[:self._n_t] = -np.inf
+        self._upper[self._n_t:2 * self._n_t] = np.inf
+        # The error rows' bounds, l's rows n_t..2 n_t and u's rows 0..n_t (n_rows - n_t apart): (2, n_t)
+        self._error_bounds = (self._bounds.reshape(-1)[self._n_t:2 * n_rows - self._n_t]
+                              .reshape(2, n_rows - self._n_t)[:, :self._n_t])
+        self._input_bounds = self._bounds[:, 2 * self._n_t:].reshape(2, nu_h, width)     # l's and u's input rows
+        self._lower_inputs, self._upper_inputs = self._input_bounds
         self._neg_input_bound = -params.input_bound
+        self._input_box = np.array([self._neg_input_bound, params.input_bound])[:, None, :]   # (2, 1, 6)
         self._jt = np.zeros((6, 6))
         self._jt_entries = self._jt.reshape(-1)      # a view, row-major
         self._jt_flat_index = np.ravel_multi_index((self._j_rows, self._j_cols), (6, 6))
         self._steps = np.arange(1, n + 1)[:, None]
-        self._offset = np.empty(6)
         self._c = np.empty((n, 6))
+        self._c_values = self._c.reshape(-1)         # a view: c stacked by step
 
     def _thruster_space(self, pattern):
         """W = Ts M^-1 B, the entries J W may have, and the step's weight W'RW + rho N N' (module docstring).
@@ -482,14 +492,13 @@ class MinimaxMpc:
         """Ts J_k into `_jt` and c, the stacked output error with U = 0 (angles wrapped to the
         nearest reference), into `_c`; returns Ts J_k's structural entries (`_sampled_kinematics`).
 
-        The angles' offsets are wrapped one by one as floats (frames.wrap_float: wrap_angle's
-        operations, bit for bit), without wrap_angle's three temporary arrays.
+        The offset eta - y_ref on floats (numpy's subtraction, the same IEEE operation), its angles
+        wrapped one by one (frames.wrap_float: wrap_angle's operations, bit for bit), without
+        wrap_angle's three temporary arrays.
         """
         entries = self._sampled_kinematics(eta)
-        offset = self._offset
-        np.subtract(eta, y_ref, out=offset)
-        phi, theta, psi = offset[ANGLES].tolist()
-        offset[3], offset[4], offset[5] = wrap_float(phi), wrap_float(theta), wrap_float(psi)
+        x, y, z, phi, theta, psi = (value - reference for value, reference in zip(float_list(eta), float_list(y_ref)))
+        offset = np.array([x, y, z, wrap_float(phi), wrap_float(theta), wrap_float(psi)])
         np.multiply(self._steps, self._jt.dot(nu), out=self._c)      # Ts J_k @ nu (ndarray.dot: @'s BLAS product)
         np.add(offset, self._c, out=self._c)
         return entries
@@ -526,19 +535,16 @@ class MinimaxMpc:
         entries = self._sample_error(eta, nu, y_ref)
         if self.thrusters is not None:
             entries = self._g_entries(self._jt)
-        np.multiply.outer(self._block_gain, entries, out=self._g_values)
-        self._g_copy[:] = self._g_values.ravel()
-        c, n_t = self._c.ravel(), self._n_t
-        error_lower, error_upper = self._lower[n_t:2 * n_t], self._upper[:n_t]
-        np.negative(c, out=error_lower)
+        np.multiply(self._block_gains, entries, out=self._g_values)      # each block's gain times J's entries, twice
         if self._joint_min:
+            error_lower, error_upper = self._error_bounds
+            np.negative(self._c_values, out=error_lower)
             np.subtract(error_lower, self._dead_zone, out=error_lower)
-            np.subtract(self._dead_zone, c, out=error_upper)
+            np.subtract(self._dead_zone, self._c_values, out=error_upper)
         else:
-            error_upper[:] = error_lower
+            np.negative(self._c_values, out=self._error_bounds)             # -c in both
         if self.thrusters is None:
-            np.subtract(self._neg_input_bound, chi, out=self._lower_inputs)
-            np.subtract(self.params.input_bound, chi, out=self._upper_inputs)
+            np.subtract(self._input_box, chi, out=self._input_bounds)       # -input_bound - chi, input_bound - chi
         else:
             self._hold = self.thrusters.pseudo_inverse @ chi          # u_hold = B^+ chi [N]
             np.subtract(self.thrusters.reverse_limits, self._hold, out=self._lower_inputs)
