@@ -488,16 +488,17 @@ class MinimaxMpc:
         self._jt_entries[self._jt_flat_index] = entries
         return entries
 
-    def _sample_error(self, eta, nu, y_ref):
+    def _sample_error(self, eta, nu, pose, reference):
         """Ts J_k into `_jt` and c, the stacked output error with U = 0 (angles wrapped to the
         nearest reference), into `_c`; returns Ts J_k's structural entries (`_sampled_kinematics`).
+        `pose` and `reference` are eta and y_ref as lists of floats (the caller has them).
 
         The offset eta - y_ref on floats (numpy's subtraction, the same IEEE operation), its angles
         wrapped one by one (frames.wrap_float: wrap_angle's operations, bit for bit), without
         wrap_angle's three temporary arrays.
         """
         entries = self._sampled_kinematics(eta)
-        x, y, z, phi, theta, psi = (value - reference for value, reference in zip(float_list(eta), float_list(y_ref)))
+        x, y, z, phi, theta, psi = (value - target for value, target in zip(pose, reference))
         offset = np.array([x, y, z, wrap_float(phi), wrap_float(theta), wrap_float(psi)])
         np.multiply(self._steps, self._jt.dot(nu), out=self._c)      # Ts J_k @ nu (ndarray.dot: @'s BLAS product)
         np.add(offset, self._c, out=self._c)
@@ -532,7 +533,11 @@ class MinimaxMpc:
             The three arrays are this MPC's own buffers, overwritten by its next sample: copy what
             is to be kept.
         """
-        entries = self._sample_error(eta, nu, y_ref)
+        return self._write_qp_data(eta, nu, chi, float_list(eta), float_list(y_ref))
+
+    def _write_qp_data(self, eta, nu, chi, pose, reference):
+        """qp_data, with eta and y_ref also as lists of floats (`pose`, `reference`)."""
+        entries = self._sample_error(eta, nu, pose, reference)
         if self.thrusters is not None:
             entries = self._g_entries(self._jt)
         np.multiply(self._block_gains, entries, out=self._g_values)      # each block's gain times J's entries, twice
@@ -571,7 +576,7 @@ class MinimaxMpc:
             (the velocity increments: with thrusters, U = (I kron W) dU of the thrust increments).
         """
         n, nu_h = self.params.horizon, self.params.control_horizon
-        self._sample_error(eta, nu, y_ref)
+        self._sample_error(eta, nu, float_list(eta), float_list(y_ref))
         c, jt = self._c.ravel().copy(), self._jt
         g = np.zeros((6 * n, 6 * nu_h))
         for j in range(1, n + 1):
@@ -672,9 +677,10 @@ class MinimaxMpc:
         eta, nu = np.asarray(eta, dtype=float), np.asarray(nu, dtype=float)
         params = self.params
         chi = self.vehicle.chi(eta, nu) if feedforward is None else feedforward
-        if not all(map(math.isfinite, eta.tolist() + nu.tolist() + np.asarray(y_ref, dtype=float).tolist())):
+        pose, reference = eta.tolist(), float_list(y_ref)
+        if not all(map(math.isfinite, pose + nu.tolist() + reference)):
             return self._fallback(chi, "non-finite input", 0, started)
-        self._backend.update(*self.qp_data(eta, nu, y_ref, chi))
+        self._backend.update(*self._write_qp_data(eta, nu, chi, pose, reference))
         result = self._backend.solve()
         iterations = result.iterations
         restarted = not result.usable
