@@ -65,11 +65,10 @@ from scipy import linalg, sparse
 
 from auv_mpc.core.qp_backends import SOLVERS, DaqpBackend, OsqpBackend, QpStructure
 from auv_mpc.core.thruster_faults import stopped_thrusters
-from auv_msgs_py.core.frames import kinematics_matrix, wrap_float
+from auv_msgs_py.core.frames import float_list, kinematics_matrix, wrap_float
 from auv_msgs_py.core.params import ConfigError, Section
 from auv_msgs_py.core.vehicle import Vehicle
 
-ANGLES = slice(3, 6)
 # mpc.disturbance: the paper's minimax (eq. (26)), or the authors' code's joint minimisation
 DISTURBANCES = ("worst_case", "joint_min")
 # Thruster space: the weight of thrusts in B's null space, relative to the least weight W'RW puts on a
@@ -237,7 +236,9 @@ class MpcParameters:
         return params
 
 
-@dataclass(frozen=True)
+# Not frozen, unlike the parameters' records: one is made every sample, and a frozen dataclass sets each
+# field through object.__setattr__ (some 3 us a record of this size, against 1 us); none is written to.
+@dataclass
 class MpcResult:
     """One MPC step's output (MinimaxMpc.solve).
 
@@ -390,21 +391,32 @@ class MinimaxMpc:
         # The sample's data are written into these buffers (qp_data), so that a sample allocates
         # next to nothing: A's values with the constant entries (-I, I, M/Ts) in place and the two
         # copies of G's values as views, the bounds with their open sides in place, Ts J_k with its
-        # structural zeros in place, and c as an (N, 6) array.
+        # structural zeros in place, and c as an (N, 6) array. Where one value goes to two places (G's
+        # values, -c) or two rows are written alike (the input rows' sides), one view holds both, so
+        # that one numpy call writes them.
         self._a_buffer = setup_values.copy()
-        self._g_values = self._a_buffer[:n_g].reshape(self._block_gain.size, g_block_rows.size)
-        self._g_copy = self._a_buffer[n_g + self._n_t:2 * n_g + self._n_t]
-        self._lower = np.concatenate([np.full(self._n_t, -np.inf), np.zeros(self._n_t + self._n_u)])
-        self._upper = np.concatenate([np.zeros(self._n_t), np.full(self._n_t, np.inf), np.zeros(self._n_u)])
-        self._lower_inputs = self._lower[2 * self._n_t:].reshape(nu_h, width)
-        self._upper_inputs = self._upper[2 * self._n_t:].reshape(nu_h, width)
+        # G's two copies, n_g + n_t apart in A's values: (2, blocks, block entries)
+        self._g_values = (self._a_buffer[:2 * (n_g + self._n_t)].reshape(2, n_g + self._n_t)[:, :n_g]
+                          .reshape(2, self._block_gain.size, g_block_rows.size))
+        self._block_gains = self._block_gain[:, None]
+        n_rows = 2 * self._n_t + self._n_u
+        self._bounds = np.zeros((2, n_rows))          # [l; u], each row contiguous as the backends take it
+        self._lower, self._upper = self._bounds
+        self._lower[:self._n_t] = -np.inf
+        self._upper[self._n_t:2 * self._n_t] = np.inf
+        # The error rows' bounds, l's rows n_t..2 n_t and u's rows 0..n_t (n_rows - n_t apart): (2, n_t)
+        self._error_bounds = (self._bounds.reshape(-1)[self._n_t:2 * n_rows - self._n_t]
+                              .reshape(2, n_rows - self._n_t)[:, :self._n_t])
+        self._input_bounds = self._bounds[:, 2 * self._n_t:].reshape(2, nu_h, width)     # l's and u's input rows
+        self._lower_inputs, self._upper_inputs = self._input_bounds
         self._neg_input_bound = -params.input_bound
+        self._input_box = np.array([self._neg_input_bound, params.input_bound])[:, None, :]   # (2, 1, 6)
         self._jt = np.zeros((6, 6))
         self._jt_entries = self._jt.reshape(-1)      # a view, row-major
         self._jt_flat_index = np.ravel_multi_index((self._j_rows, self._j_cols), (6, 6))
         self._steps = np.arange(1, n + 1)[:, None]
-        self._offset = np.empty(6)
         self._c = np.empty((n, 6))
+        self._c_values = self._c.reshape(-1)         # a view: c stacked by step
 
     def _thruster_space(self, pattern):
         """W = Ts M^-1 B, the entries J W may have, and the step's weight W'RW + rho N N' (module docstring).
@@ -476,19 +488,19 @@ class MinimaxMpc:
         self._jt_entries[self._jt_flat_index] = entries
         return entries
 
-    def _sample_error(self, eta, nu, y_ref):
+    def _sample_error(self, eta, nu, pose, reference):
         """Ts J_k into `_jt` and c, the stacked output error with U = 0 (angles wrapped to the
         nearest reference), into `_c`; returns Ts J_k's structural entries (`_sampled_kinematics`).
+        `pose` and `reference` are eta and y_ref as lists of floats (the caller has them).
 
-        The angles' offsets are wrapped one by one as floats (frames.wrap_float: wrap_angle's
-        operations, bit for bit), without wrap_angle's three temporary arrays.
+        The offset eta - y_ref on floats (numpy's subtraction, the same IEEE operation), its angles
+        wrapped one by one (frames.wrap_float: wrap_angle's operations, bit for bit), without
+        wrap_angle's three temporary arrays.
         """
         entries = self._sampled_kinematics(eta)
-        offset = self._offset
-        np.subtract(eta, y_ref, out=offset)
-        phi, theta, psi = offset[ANGLES].tolist()
-        offset[3], offset[4], offset[5] = wrap_float(phi), wrap_float(theta), wrap_float(psi)
-        np.multiply(self._steps, self._jt @ nu, out=self._c)
+        x, y, z, phi, theta, psi = (value - target for value, target in zip(pose, reference))
+        offset = np.array([x, y, z, wrap_float(phi), wrap_float(theta), wrap_float(psi)])
+        np.multiply(self._steps, self._jt.dot(nu), out=self._c)      # Ts J_k @ nu (ndarray.dot: @'s BLAS product)
         np.add(offset, self._c, out=self._c)
         return entries
 
@@ -521,22 +533,23 @@ class MinimaxMpc:
             The three arrays are this MPC's own buffers, overwritten by its next sample: copy what
             is to be kept.
         """
-        entries = self._sample_error(eta, nu, y_ref)
+        return self._write_qp_data(eta, nu, chi, float_list(eta), float_list(y_ref))
+
+    def _write_qp_data(self, eta, nu, chi, pose, reference):
+        """qp_data, with eta and y_ref also as lists of floats (`pose`, `reference`)."""
+        entries = self._sample_error(eta, nu, pose, reference)
         if self.thrusters is not None:
             entries = self._g_entries(self._jt)
-        np.multiply.outer(self._block_gain, entries, out=self._g_values)
-        self._g_copy[:] = self._g_values.ravel()
-        c, n_t = self._c.ravel(), self._n_t
-        error_lower, error_upper = self._lower[n_t:2 * n_t], self._upper[:n_t]
-        np.negative(c, out=error_lower)
+        np.multiply(self._block_gains, entries, out=self._g_values)      # each block's gain times J's entries, twice
         if self._joint_min:
+            error_lower, error_upper = self._error_bounds
+            np.negative(self._c_values, out=error_lower)
             np.subtract(error_lower, self._dead_zone, out=error_lower)
-            np.subtract(self._dead_zone, c, out=error_upper)
+            np.subtract(self._dead_zone, self._c_values, out=error_upper)
         else:
-            error_upper[:] = error_lower
+            np.negative(self._c_values, out=self._error_bounds)             # -c in both
         if self.thrusters is None:
-            np.subtract(self._neg_input_bound, chi, out=self._lower_inputs)
-            np.subtract(self.params.input_bound, chi, out=self._upper_inputs)
+            np.subtract(self._input_box, chi, out=self._input_bounds)       # -input_bound - chi, input_bound - chi
         else:
             self._hold = self.thrusters.pseudo_inverse @ chi          # u_hold = B^+ chi [N]
             np.subtract(self.thrusters.reverse_limits, self._hold, out=self._lower_inputs)
@@ -563,7 +576,7 @@ class MinimaxMpc:
             (the velocity increments: with thrusters, U = (I kron W) dU of the thrust increments).
         """
         n, nu_h = self.params.horizon, self.params.control_horizon
-        self._sample_error(eta, nu, y_ref)
+        self._sample_error(eta, nu, float_list(eta), float_list(y_ref))
         c, jt = self._c.ravel().copy(), self._jt
         g = np.zeros((6 * n, 6 * nu_h))
         for j in range(1, n + 1):
@@ -664,9 +677,10 @@ class MinimaxMpc:
         eta, nu = np.asarray(eta, dtype=float), np.asarray(nu, dtype=float)
         params = self.params
         chi = self.vehicle.chi(eta, nu) if feedforward is None else feedforward
-        if not all(map(math.isfinite, eta.tolist() + nu.tolist() + np.asarray(y_ref, dtype=float).tolist())):
+        pose, reference = eta.tolist(), float_list(y_ref)
+        if not all(map(math.isfinite, pose + nu.tolist() + reference)):
             return self._fallback(chi, "non-finite input", 0, started)
-        self._backend.update(*self.qp_data(eta, nu, y_ref, chi))
+        self._backend.update(*self._write_qp_data(eta, nu, chi, pose, reference))
         result = self._backend.solve()
         iterations = result.iterations
         restarted = not result.usable
@@ -683,7 +697,7 @@ class MinimaxMpc:
         if self.thrusters is not None:
             return self._thruster_result(result, eta, nu, y_ref, iterations, restarted, started)
         dnu = result.x[:self._n_u].reshape(-1, 6)
-        tau = self._mass_over_ts @ dnu[0] + chi
+        tau = self._mass_over_ts.dot(dnu[0]) + chi        # (M/Ts) @ dnu_0 + chi
         np.minimum(np.maximum(tau, self._neg_input_bound, out=tau), params.input_bound, out=tau)   # np.clip
         if self._joint_min:     # the QP's objective is the joint minimum: evaluate the worst case at the plan
             worst = self.worst_case_cost(result.x[:self._n_u], *self.prediction(eta, nu, y_ref))
