@@ -151,7 +151,6 @@ class MpcNode(ManagedNode):
         self._telemetry = choice.thruster_telemetry
         self._commanded = None          # (sample stamp [ns], the thrusts commanded over it [N]) of the last solve
         self._reported = None           # the stamp [ns] of the last sample whose report was taken
-        self._stopped = set()           # the thrusters the report said stopped: planned without since
         if self._telemetry:
             self.create_subscription(JointState, relative(THRUST_APPLIED), self.when_active(self._on_thrust_report),
                                      INPUT_QOS, raw=True)
@@ -212,7 +211,6 @@ class MpcNode(ManagedNode):
             return                      # not of the last command (a respawned node's first), or taken already
         stopped = self._mpc.take_thruster_report(self._commanded[1], delivered)
         self._reported = stamp
-        self._stopped |= stopped
         if stopped:
             self.get_logger().warning(f"thruster(s) {', '.join(self._thrusters.names[i] for i in sorted(stopped))} "
                                       f"stopped over the sample of t = {stamp * 1e-9:.2f} s: planned without")
@@ -325,7 +323,8 @@ class MpcNode(ManagedNode):
                 thrust, clipped = self._thrusters.allocate(result.tau)
                 thruster_record = {ALLOCATION_CLIPPED_KEY: clipped}
             if self._telemetry:
-                thruster_record[THRUSTERS_STOPPED_KEY] = " ".join(str(index) for index in sorted(self._stopped))
+                stopped = sorted(self._mpc.inner.stopped)     # the MPC's own set (a retune keeps it)
+                thruster_record[THRUSTERS_STOPPED_KEY] = " ".join(str(index) for index in stopped)
             setpoints = thrust_data(thrust, self._thrusters.names, stamp)
             self._commanded = (stamp, thrust)
         self._solved = (stamp, wrench_data(result.tau, stamp), setpoints)

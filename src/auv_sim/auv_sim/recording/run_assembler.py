@@ -73,8 +73,8 @@ class RunAssembler:
         self.estimates = {}             # stamp -> the MPC node's observer's d_hat, when it has one
         self.thrust = {}                # stamp -> the thrusts a thruster vehicle's plant delivered [N]
         self.solved_references = {}     # stamp -> the reference the MPC solved that sample for (its record)
-        self.planned_without = None     # stamp -> the thrusters the MPC planned that sample without (its record,
-        #                                 controller.thruster_telemetry); None when no record says
+        self.planned_without = {}       # stamp -> the thrusters the MPC planned that sample without (its record,
+        #                                 controller.thruster_telemetry: every solve's, empty while none stopped)
         self.truth = {}                 # /auv/ground_truth by stamp: with navigation errors, the log's state
         self.progress = []              # MissionProgress, in stamp order
         self.faults = []                # (stamp, node, message) of every ERROR on /diagnostics
@@ -150,8 +150,6 @@ class RunAssembler:
             if solved_for is not None:
                 self.solved_references.setdefault(stamp, solved_for)
             if stopped is not None:
-                if self.planned_without is None:
-                    self.planned_without = {}
                 self.planned_without.setdefault(stamp, stopped)
             if drops:
                 self.drop_reports.append((stamp, entry.name, drops, first))
@@ -201,8 +199,8 @@ class RunAssembler:
 
     def _first_planned_without(self, stop):
         """(thruster, time [s]) of the first sample up to `stop` the MPC planned without each stopped thruster, in
-        order (RunLog.thrusters_planned_without); None when its records do not say (no thrusters' report)."""
-        if self.planned_without is None:
+        order (RunLog.thrusters_planned_without); None when no record says (no thrusters' report)."""
+        if not self.planned_without:
             return None
         first = {}
         for stamp in sorted(s for s in self.planned_without if s <= stop):

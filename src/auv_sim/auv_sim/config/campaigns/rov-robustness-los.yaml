@@ -37,13 +37,13 @@ variants:
                      guidance.random_mission.box_min_m: [0.0, 0.0, -20.0],
                      guidance.random_mission.box_max_m: [80.0, 80.0, -2.0],
                      guidance.random_mission.min_leg_m: 20.0,
-            controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]}
+                     controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]}
   pid+observer: {controller.type: pid, controller.observer.enabled: true,
                  guidance.law: los, guidance.alos.max_estimate_deg: 30.0,
                  guidance.random_mission.box_min_m: [0.0, 0.0, -20.0],
                  guidance.random_mission.box_max_m: [80.0, 80.0, -2.0],
                  guidance.random_mission.min_leg_m: 20.0,
-            controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]}
+                 controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]}
 vary:
   waves.seed: {integers: [1, 1000000]}
   plant.model_error.mass_scale: {uniform: [0.9, 1.1]}
