@@ -1,5 +1,7 @@
 """The LOS law and the waypoint manager (paper Sec. 3.1, DESIGN section 6)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -62,6 +64,24 @@ def test_orientation_reference_follows_the_leg():
     assert reference[3] == 0.0
     assert reference[5] == pytest.approx(np.pi / 4)
     assert reference[4] == pytest.approx(-np.arctan(10.0 / np.hypot(30.0, 30.0)))
+
+
+@pytest.mark.parametrize("law", ["los", "ilos", "alos"])
+def test_a_level_reference_keeps_the_los_point_and_zeroes_only_the_pitch(law):
+    """guidance.pitch_reference level: pitch 0 on climbing and diving legs (and at the destination), every other
+    entry the leg reference's, the laws' states alike, off the leg and across a switch."""
+    waypoints = [[30.0, 30.0, 10.0], [60.0, 30.0, 0.0]]
+    params = dataclasses.replace(PARAMS, law=law, lookahead_horizontal=5.0, lookahead_vertical=5.0)
+    leg = LosGuidance(params, waypoints)
+    level = LosGuidance(dataclasses.replace(params, pitch_reference="level"), waypoints)
+    pitches = []
+    for position in ([0.0, 0.0, 0.0], [10.0, 12.0, 5.0], [29.5, 29.0, 9.0], [45.0, 31.0, 4.0], [60.0, 30.0, 0.0]):
+        expected, reference = leg.update(eta_at(position)), level.update(eta_at(position))
+        assert reference[4] == 0.0
+        pitches.append(expected[4])
+        np.testing.assert_array_equal(np.delete(reference, 4), np.delete(expected, 4))
+        assert level.state == leg.state and level.reached == leg.reached
+    assert level.complete and min(pitches) < -0.2 and max(pitches) > 0.2     # it dived and climbed
 
 
 def test_destination_held_after_the_last_waypoint():

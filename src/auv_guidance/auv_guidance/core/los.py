@@ -94,6 +94,10 @@ class LosParameters:
         Bound on abs(theta_p) and, for ilos and alos, on abs(gamma_d) [rad] (read in degrees).
     law : str
         One of LAWS: "los" (the paper's, the default), "ilos" or "alos".
+    pitch_reference : str
+        "leg", the reference's pitch is the leg's theta_p (eq. (13), the
+        paper's); "level", it is 0, for a vehicle that climbs by heave and keeps level (an ROV with
+        vertical thrusters). The LOS point is the same either way.
     lookahead_horizontal, lookahead_vertical : float
         Delta_h and Delta_v of ilos and alos [m].
     kappa : float
@@ -112,6 +116,7 @@ class LosParameters:
     sphere_of_acceptance: float = 3.0      # rho_s, m
     max_pitch_reference: float = np.radians(60.0)
     law: str = "los"                       # one of LAWS
+    pitch_reference: str = "leg"           # "leg" or "level"
     lookahead_horizontal: float = 3.0      # Delta_h, m (ilos, alos)
     lookahead_vertical: float = 3.0        # Delta_v, m (ilos, alos)
     kappa: float = 1.0                     # ILOS integral gain kappa, -
@@ -142,6 +147,7 @@ class LosParameters:
             max_pitch_reference=np.radians(
                 section.number("max_pitch_reference_deg")),
             law=section.text("law"),
+            pitch_reference=section.text("pitch_reference"),
             lookahead_horizontal=section.number("lookahead_horizontal_m"),
             lookahead_vertical=section.number("lookahead_vertical_m"),
             kappa=ilos.number("kappa"),
@@ -157,7 +163,7 @@ class LosParameters:
 
 
 # The keys of `guidance.*` LosParameters reads (the others name the mission: read_mission's).
-LOS_KEYS = ("circle_of_acceptance_m", "sphere_of_acceptance_m", "max_pitch_reference_deg", "law",
+LOS_KEYS = ("circle_of_acceptance_m", "sphere_of_acceptance_m", "max_pitch_reference_deg", "law", "pitch_reference",
             "lookahead_horizontal_m", "lookahead_vertical_m", "ilos", "alos")
 
 
@@ -371,14 +377,19 @@ class LosGuidance:
             self.active += 1
         if self.complete:
             _, pitch, yaw = self._legs[-1]
-            return np.array([*self.waypoints[-1], 0.0, pitch, yaw])
+            return np.array([*self.waypoints[-1], 0.0, self._pitch_reference(pitch), yaw])
         start, pitch, yaw = self._legs[self.active]
+        pitch = self._pitch_reference(pitch)
         target = self.waypoints[self.active]
         if self.params.law != "los":
             reference = self._current_aware_reference(position, start, target, pitch, yaw)
             if reference is not None:
                 return reference
         return np.array([*self.los_point(position, target), 0.0, pitch, yaw])
+
+    def _pitch_reference(self, leg_pitch):
+        """The reference's pitch: the leg's theta_p (eq. (13)), or 0 for a vehicle flown level [rad]."""
+        return 0.0 if self.params.pitch_reference == "level" else leg_pitch
 
     def _current_aware_reference(self, position, start, target, pitch, yaw):
         """The ILOS or ALOS reference of this sample (module docstring), the state advanced to the
@@ -391,7 +402,8 @@ class LosGuidance:
         start, target : ndarray, shape (3,)
             The active leg's ends, NED [m].
         pitch, yaw : float
-            The leg's theta_p (limited) and psi_p = pi_h, eq. (13) [rad].
+            The reference's pitch (the leg's theta_p, limited, or 0: guidance.pitch_reference) and
+            psi_p = pi_h, eq. (13) [rad].
 
         Returns
         -------

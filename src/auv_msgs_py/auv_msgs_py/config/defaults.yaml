@@ -58,6 +58,7 @@
       sphere_of_acceptance_m: 3.0
       max_pitch_reference_deg: 60.0
       law: los
+      pitch_reference: leg
       lookahead_horizontal_m: 3.0
       lookahead_vertical_m: 3.0
       ilos:

@@ -275,6 +275,10 @@ PARAMETERS = {
                              "2024): a constant lookahead, and a crab-angle correction per plane that removes the "
                              "cross- and vertical-track offset of an unmodelled drift (auv_guidance/core/los.py)",
                              choices=("los", "ilos", "alos")),
+    "guidance.pitch_reference": Declared("text", "the reference's pitch: leg, the leg's theta_p (eq. (13), the "
+                                         "paper's); level, 0, for a vehicle that climbs by heave and keeps level "
+                                         "(an ROV); the LOS point is the same either way",
+                                         choices=("leg", "level")),
     "guidance.lookahead_horizontal_m": _number("ilos, alos: lookahead distance Delta_h of the cross-track law", "m",
                                                0.1, 1e3),
     "guidance.lookahead_vertical_m": _number("ilos, alos: lookahead distance Delta_v of the vertical-track law", "m",
@@ -436,7 +440,7 @@ DYNAMIC = (
     "controller.pid.natural_frequency_radps", "controller.pid.damping_ratio", "controller.pid.integral_time_s",
     "controller.observer.bandwidth_radps",
     "guidance.circle_of_acceptance_m", "guidance.sphere_of_acceptance_m", "guidance.lookahead_horizontal_m",
-    "guidance.lookahead_vertical_m", "guidance.ilos.kappa", "guidance.alos.gamma_horizontal_radpms",
+    "guidance.lookahead_vertical_m", "guidance.pitch_reference", "guidance.ilos.kappa", "guidance.alos.gamma_horizontal_radpms",
     "guidance.alos.gamma_vertical_radpms", "guidance.alos.max_estimate_deg",
 )
 PARAMETERS = {name: replace(entry, dynamic=True) if name in DYNAMIC else entry for name, entry in PARAMETERS.items()}

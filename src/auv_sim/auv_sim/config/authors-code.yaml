@@ -64,6 +64,7 @@
       sphere_of_acceptance_m: 0.5      # the code: the same Ra = 0.5 for switching
       max_pitch_reference_deg: 60.0    # not in the paper: bounds theta_p on steep legs
       law: los                         # los: the paper's; ilos, alos: current-aware (not in the paper)
+      pitch_reference: leg             # leg: the leg's theta_p, eq. (13); level: 0 (not in the paper)
       lookahead_horizontal_m: 3.0      # ilos, alos: Delta_h = L
       lookahead_vertical_m: 3.0        # ilos, alos: Delta_v = L
       ilos:

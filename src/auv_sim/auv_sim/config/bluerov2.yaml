@@ -23,6 +23,12 @@
 #         estimate loop sqrt(U / gamma) / (2 Delta) = 0.43 at U = 0.75 m/s: the estimate rises within a leg);
 #       - max_estimate 42 deg = asin(0.5 / 0.75): the crab angle of the box's largest current (0.5 m/s)
 #         across a leg flown at the ROV's median cruise (0.75 m/s), which the projection must not cut.
+#   * guidance.pitch_reference: level, the reference's pitch 0 on every leg, not the leg's theta_p (eq. (13)):
+#     the Heavy climbs by its four vertical thrusters, as an ROV does, and holds its pitch with them (1.3 N m/rad
+#     of restoring, above). The paper's theta_p steps at each waypoint by the change of climb (up to 60 deg
+#     between the random missions' +-30 deg legs) while the yaw steps by the turn: the MPC answers both at
+#     once with its thrusters at their limits, and the coupled roll kicks past 12.5 deg with the odometry
+#     0.2 s late (docs/vehicles.md). The LOS point, and so the path, is the same.
 #   * guidance.random_mission: the paper's envelope (robustness.yaml's random missions, for the Naminow-D's
 #     36-47 m legs) scaled by 0.3, the ratio of this mission's legs (10.4-15 m) to the paper mission's: a
 #     box of 24 x 24 m down to 6 m and legs >= 6 m; turns and climbs, angles, as they were. Uniform draws
@@ -112,6 +118,7 @@
       sphere_of_acceptance_m: 1.0      # rho_s, about 2 L
       max_pitch_reference_deg: 60.0    # not in the paper: bounds theta_p on steep legs
       law: alos                        # current-aware (header); los: the paper's
+      pitch_reference: level           # flown level, climbing by heave (header); leg: the paper's theta_p
       lookahead_horizontal_m: 3.0      # ilos, alos: Delta_h = 3 rho_c (header)
       lookahead_vertical_m: 3.0        # ilos, alos: Delta_v = 3 rho_c
       ilos:

@@ -57,6 +57,7 @@
       sphere_of_acceptance_m: 3.0      # rho_s = L
       max_pitch_reference_deg: 60.0    # not in the paper: bounds theta_p on steep legs
       law: los                         # los: the paper's; ilos, alos: current-aware (not in the paper)
+      pitch_reference: leg             # leg: the leg's theta_p, eq. (13); level: 0 (not in the paper)
       lookahead_horizontal_m: 3.0      # ilos, alos: Delta_h = L
       lookahead_vertical_m: 3.0        # ilos, alos: Delta_v = L
       ilos:

@@ -2,7 +2,8 @@
 # bluerov2 preset as it was then, the paper's LOS law (guidance.law: los) and the paper's envelope for the
 # random missions (80 x 80 m down to 20 m, legs >= 20 m), before the preset's guidance became ALOS and its
 # random missions the ROV's (auv_sim config/bluerov2.yaml, docs/vehicles.md), and before its observer's
-# bandwidth was set from the odometry's latency (10 rad/s then). Each variant names those values, so its
+# bandwidth was set from the odometry's latency (10 rad/s then) and it was flown level (guidance.pitch_reference:
+# leg then). Each variant names those values, so its
 # rows keep their ids. It passes 26 of its first 184 samples: the paper's law bends each
 # leg into a pursuit curve in a current, an offset that grows with the leg, and the paper box's missions
 # (121-240 m) outlast 300 s at an ROV's speed.
@@ -18,32 +19,37 @@ variants:
                              guidance.random_mission.box_min_m: [0.0, 0.0, -20.0],
                              guidance.random_mission.box_max_m: [80.0, 80.0, -2.0],
                              guidance.random_mission.min_leg_m: 20.0,
-                             controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]}
+                             controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0],
+                             guidance.pitch_reference: leg}
   nominal+observer+latency: {mpc.solver: daqp, controller.observer.enabled: true, controller.latency.enabled: true,
                              mpc.d_bar: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                              guidance.law: los, guidance.alos.max_estimate_deg: 30.0,
                              guidance.random_mission.box_min_m: [0.0, 0.0, -20.0],
                              guidance.random_mission.box_max_m: [80.0, 80.0, -2.0],
                              guidance.random_mission.min_leg_m: 20.0,
-                             controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]}
+                             controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0],
+                             guidance.pitch_reference: leg}
   minimax: {mpc.solver: daqp,
             guidance.law: los, guidance.alos.max_estimate_deg: 30.0,
             guidance.random_mission.box_min_m: [0.0, 0.0, -20.0],
             guidance.random_mission.box_max_m: [80.0, 80.0, -2.0],
             guidance.random_mission.min_leg_m: 20.0,
-            controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]}
+            controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0],
+            guidance.pitch_reference: leg}
   nominal+observer: {mpc.solver: daqp, controller.observer.enabled: true, mpc.d_bar: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                      guidance.law: los, guidance.alos.max_estimate_deg: 30.0,
                      guidance.random_mission.box_min_m: [0.0, 0.0, -20.0],
                      guidance.random_mission.box_max_m: [80.0, 80.0, -2.0],
                      guidance.random_mission.min_leg_m: 20.0,
-                     controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]}
+                     controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0],
+                     guidance.pitch_reference: leg}
   pid+observer: {controller.type: pid, controller.observer.enabled: true,
                  guidance.law: los, guidance.alos.max_estimate_deg: 30.0,
                  guidance.random_mission.box_min_m: [0.0, 0.0, -20.0],
                  guidance.random_mission.box_max_m: [80.0, 80.0, -2.0],
                  guidance.random_mission.min_leg_m: 20.0,
-                 controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]}
+                 controller.observer.bandwidth_radps: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0],
+                 guidance.pitch_reference: leg}
 vary:
   waves.seed: {integers: [1, 1000000]}
   plant.model_error.mass_scale: {uniform: [0.9, 1.1]}

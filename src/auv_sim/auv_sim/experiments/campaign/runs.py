@@ -116,6 +116,8 @@ def run_id(preset, overrides):
     parameters.get("sil", {}).pop("shared_clock", None)        # and whose clock a graph's time is
     parameters.get("sil", {}).pop("expected_readers", None)    # and whom a graph's writers wait for at its start
     parameters.get("navigation", {}).pop("checkpoint_file", None)  # and a respawned navigation node's state
+    if parameters.get("guidance", {}).get("pitch_reference") == "leg":      # the paper's, as before it was declared
+        parameters["guidance"].pop("pitch_reference")
     if parameters.get("controller", {}).get("thruster_telemetry") is False:    # the runs made before it was declared
         parameters["controller"].pop("thruster_telemetry")
     for key in ("width_m", "height_m"):         # and how the vehicle is drawn, which is no part of its dynamics
