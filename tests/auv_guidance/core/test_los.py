@@ -84,6 +84,13 @@ def test_a_level_reference_keeps_the_los_point_and_zeroes_only_the_pitch(law):
     assert level.complete and min(pitches) < -0.2 and max(pitches) > 0.2     # it dived and climbed
 
 
+def test_a_retune_to_level_zeroes_the_next_references_pitch():
+    guidance = LosGuidance(PARAMS, [[30.0, 30.0, 10.0]])
+    assert guidance.update(eta_at([0.0, 0.0, 0.0]))[4] < -0.2
+    guidance.retune(dataclasses.replace(PARAMS, pitch_reference="level"))
+    assert guidance.update(eta_at([1.0, 1.0, 0.5]))[4] == 0.0
+
+
 def test_destination_held_after_the_last_waypoint():
     guidance = LosGuidance(PARAMS, [[10.0, 0.0, 0.0], [10.0, 10.0, 0.0]])
     guidance.update(eta_at([0.0, 0.0, 0.0]))

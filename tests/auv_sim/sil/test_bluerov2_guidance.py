@@ -68,3 +68,25 @@ def test_the_papers_law_leaves_the_pursuit_curve_of_its_drift_angle_observer_not
     measured_peak = float(np.max(np.abs(north)))
     assert measured_peak > 3.0
     assert abs(measured_peak - predicted_peak) < 0.1 * predicted_peak
+
+
+@pytest.mark.parametrize("pitch_reference", ["level", "leg"])
+def test_the_preset_dives_by_heave_level_where_the_papers_reference_pitches_down_the_leg(pitch_reference):
+    """The preset's first leg dives 5 m over 10 m (theta_p = -26.6 deg). Flown level (the preset's
+    guidance.pitch_reference), the reference's pitch is 0 at every sample and the ROV keeps within a few
+    degrees of it (1.3 at most) while its vertical thrusters take it down; with the paper's leg reference it pitches
+    nose down by about theta_p. Either way it reaches the first waypoint at 5 m."""
+    log = simulate(load_scenario("bluerov2", nest({
+        "guidance.pitch_reference": pitch_reference, "waves.enabled": False, "mpc.solver": "daqp",
+        "simulation.t_max_s": 40.0})))
+    first_leg = np.asarray(log.active) == 0
+    assert log.reached and log.reached[0][0] == 0, pitch_reference
+    pitch_deg = np.degrees(np.asarray(log.eta)[first_leg, 4])
+    reference_pitch_deg = np.degrees(np.asarray(log.reference)[first_leg, 4])
+    leg_pitch_deg = -math.degrees(math.atan2(5.0, 10.0))
+    if pitch_reference == "level":
+        assert np.all(reference_pitch_deg == 0.0)
+        assert np.max(np.abs(pitch_deg)) < 2.0
+    else:
+        np.testing.assert_allclose(reference_pitch_deg, leg_pitch_deg)
+        assert np.min(pitch_deg) < 0.8 * leg_pitch_deg

@@ -276,7 +276,7 @@ class LosGuidance:
         self.set_mission(waypoints_ned)
 
     def retune(self, params: LosParameters):
-        """Fly on with new radii and gains from the next update; the legs already planned, the
+        """Fly on with new radii, gains and pitch reference from the next update; the legs already planned, the
         waypoints reached and the laws' states stay (guidance.law and max_pitch_reference_deg,
         which the legs depend on, are not dynamic).
 

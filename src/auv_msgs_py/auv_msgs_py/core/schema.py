@@ -431,17 +431,17 @@ PARAMETERS = {
 
 # What can change between two samples without rebuilding the world: the MPC's weights, bound, horizons
 # and solver tolerances (its QP is rebuilt and set up again, its observer's state kept), the PID's
-# gains (its integral kept), the observer's bandwidth, and the LOS radii and the current-aware laws'
-# gains (the legs already planned stay: guidance.max_pitch_reference_deg and guidance.law do not
-# change). Not the vehicle, the plant, the waves, the timing or which controller or solver flies.
+# gains (its integral kept), the observer's bandwidth, and the LOS radii, the reference's pitch and the
+# current-aware laws' gains (the legs already planned stay: guidance.max_pitch_reference_deg and
+# guidance.law do not change). Not the vehicle, the plant, the waves, the timing or which controller or solver flies.
 DYNAMIC = (
     "mpc.q", "mpc.r", "mpc.d_bar", "mpc.horizon", "mpc.control_horizon", "mpc.eps_abs", "mpc.eps_rel",
     "mpc.max_iter", "mpc.polishing", "mpc.daqp.primal_tolerance", "mpc.daqp.dual_tolerance",
     "controller.pid.natural_frequency_radps", "controller.pid.damping_ratio", "controller.pid.integral_time_s",
     "controller.observer.bandwidth_radps",
     "guidance.circle_of_acceptance_m", "guidance.sphere_of_acceptance_m", "guidance.lookahead_horizontal_m",
-    "guidance.lookahead_vertical_m", "guidance.pitch_reference", "guidance.ilos.kappa", "guidance.alos.gamma_horizontal_radpms",
-    "guidance.alos.gamma_vertical_radpms", "guidance.alos.max_estimate_deg",
+    "guidance.lookahead_vertical_m", "guidance.pitch_reference", "guidance.ilos.kappa",
+    "guidance.alos.gamma_horizontal_radpms", "guidance.alos.gamma_vertical_radpms", "guidance.alos.max_estimate_deg",
 )
 PARAMETERS = {name: replace(entry, dynamic=True) if name in DYNAMIC else entry for name, entry in PARAMETERS.items()}
 
