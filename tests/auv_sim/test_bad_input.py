@@ -129,6 +129,11 @@ CLI_CASES = {
     "a fix that could arrive beyond the buffer": (
         ["simulate", "--set", "sensors.usbl.enabled=true", "--set", "sensors.usbl.max_range_m=20000"],
         "sensors.usbl.max_range_m: 20000 m"),
+    "the condensed MPC on OSQP": (["simulate", "--set", "mpc.formulation=condensed"],
+                                  "mpc.formulation: condensed needs mpc.solver: daqp"),
+    "the condensed MPC with the authors' joint minimum": (
+        ["simulate", "--set", "mpc.formulation=condensed", "--set", "mpc.solver=daqp",
+         "--set", "mpc.disturbance=joint_min"], "got mpc.disturbance: joint_min"),
 }
 
 

@@ -172,6 +172,7 @@ def outcome(call):
 
 # Cross-field rules an in-range value can meet alone: the switch and what it says it needs.
 NEEDS_ANOTHER = {"navigation.enabled": "navigation.enabled: true needs sensors.imu.enabled: true",
+                 "mpc.formulation": "mpc.formulation: condensed needs mpc.solver: daqp",    # the presets' OSQP
                  # faults per thruster, on the presets' box vehicle
                  "plant.actuators.thruster_loss_max": "no thrusters", "plant.actuators.failed_thruster": "no thrusters"}
 

@@ -21,7 +21,8 @@ P is constant and the sparsity of A is fixed: the QP's data are assembled here o
 sample (A's values through J_k, the bounds through c and chi) and handed to the backend
 (`mpc.solver`, see qp_backends), set up once and warm-started from the previous sample:
 OSQP (ADMM, to its tolerance; the default) or DAQP (dual active set, exact).
-d_bar = 0 is the nominal MPC.
+d_bar = 0 is the nominal MPC. `mpc.formulation: condensed` solves the same problem on DAQP in U alone,
+on the cells of the errors' signs (condensed.py), and this QP only where that certifies no plan.
 
 `mpc.disturbance: joint_min` reproduces the authors' simulation, not the paper's minimax:
 their `MM_MPC_Conf.m` hands the single objective over z = [U; D] to `fminimax` with
@@ -63,6 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, sparse
 
+from auv_mpc.core.condensed import CondensedQp
 from auv_mpc.core.qp_backends import SOLVERS, DaqpBackend, OsqpBackend, QpStructure
 from auv_mpc.core.thruster_faults import stopped_thrusters
 from auv_msgs_py.core.frames import float_list, kinematics_matrix, wrap_float
@@ -71,6 +73,8 @@ from auv_msgs_py.core.vehicle import Vehicle
 
 # mpc.disturbance: the paper's minimax (eq. (26)), or the authors' code's joint minimisation
 DISTURBANCES = ("worst_case", "joint_min")
+# mpc.formulation: the QP in x = [U; t] above, or condensed to U alone (condensed.py; DAQP only)
+FORMULATIONS = ("epigraph", "condensed")
 # Thruster space: the weight of thrusts in B's null space, relative to the least weight W'RW puts on a
 # thrust that makes a force (module docstring): small, so that it never trades tracking for it.
 NULL_SPACE_WEIGHT = 1e-3
@@ -114,11 +118,15 @@ class MpcParameters:
     disturbance : str
         "worst_case" (the paper's minimax, the default) or "joint_min" (the authors' code, a
         minimum over D; module docstring).
+    formulation : str
+        "epigraph" (the QP in [U; t] of the module docstring, the default) or "condensed" (the same
+        problem in U alone, the signs of the errors iterated; condensed.py): DAQP and worst_case only.
 
     Raises
     ------
     ConfigError
-        For an unknown solver or disturbance, a DAQP tolerance outside (0, 1], Nu outside 1..N, a Q
+        For an unknown solver, disturbance or formulation, the condensed formulation with OSQP or
+        joint_min, a DAQP tolerance outside (0, 1], Nu outside 1..N, a Q
         that is not diagonal, not 6 weights, or has a weight < 0 or not finite, an R that is not
         symmetric positive definite, or a d_bar or input bound that is not one number or 6, or has
         one < 0 or not finite.
@@ -150,12 +158,21 @@ class MpcParameters:
     daqp_primal_tolerance: float = 1e-9   # DAQP's own default 1e-6 leaves 5e-6 in U
     daqp_dual_tolerance: float = 1e-12
     disturbance: str = "worst_case"     # or "joint_min": the authors' code, min over D (module docstring)
+    formulation: str = "epigraph"       # or "condensed": the QP in U alone (condensed.py)
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
             raise ConfigError(f"mpc.solver: expected one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if self.disturbance not in DISTURBANCES:
             raise ConfigError(f"mpc.disturbance: expected one of {', '.join(DISTURBANCES)}, got {self.disturbance!r}")
+        if self.formulation not in FORMULATIONS:
+            raise ConfigError(f"mpc.formulation: expected one of {', '.join(FORMULATIONS)}, got {self.formulation!r}")
+        if self.formulation == "condensed" and self.solver != "daqp":
+            raise ConfigError(f"mpc.formulation: condensed needs mpc.solver: daqp (its sign rows' multipliers are "
+                              f"DAQP's), got mpc.solver: {self.solver}")
+        if self.formulation == "condensed" and self.disturbance != "worst_case":
+            raise ConfigError(f"mpc.formulation: condensed solves the paper's minimax only (mpc.disturbance: "
+                              f"worst_case), got mpc.disturbance: {self.disturbance}")
         for name in ("daqp_primal_tolerance", "daqp_dual_tolerance"):
             value = getattr(self, name)
             if not (np.isfinite(value) and 0.0 < value <= 1.0):     # the schema's range, [1e-15, 1], and below it
@@ -228,6 +245,7 @@ class MpcParameters:
             polishing=section.flag("polishing", default=cls.polishing),
             solver=section.text("solver", default=cls.solver),
             disturbance=section.text("disturbance", default=cls.disturbance),
+            formulation=section.text("formulation", default=cls.formulation),
             daqp_primal_tolerance=daqp.number("primal_tolerance", default=cls.daqp_primal_tolerance),
             daqp_dual_tolerance=daqp.number("dual_tolerance", default=cls.daqp_dual_tolerance),
         )
@@ -417,6 +435,20 @@ class MinimaxMpc:
         self._steps = np.arange(1, n + 1)[:, None]
         self._c = np.empty((n, 6))
         self._c_values = self._c.reshape(-1)         # a view: c stacked by step
+        self._condensed = None
+        if params.formulation == "condensed":
+            # The condensed QP plans input increments v_i, dnu_i = W v_i (condensed.py): in the box
+            # v_i = (M/Ts) dnu_i, W = Ts M^-1 and R's block W'RW; with thrusters du_i, as here.
+            if self.thrusters is None:
+                self._condensed_w = ts * np.linalg.inv(vehicle.mass)
+                weight = self._condensed_w.T @ params.r @ self._condensed_w
+                step_weight = 0.5 * (weight + weight.T)
+            else:
+                self._condensed_w = self._increment_velocity
+            self._condensed = CondensedQp(horizon=n, control_horizon=nu_h, q=params.q, d_bar=params.d_bar,
+                                          step_weight=step_weight, increment_velocity=self._condensed_w,
+                                          primal_tolerance=params.daqp_primal_tolerance,
+                                          dual_tolerance=params.daqp_dual_tolerance)
 
     def _thruster_space(self, pattern):
         """W = Ts M^-1 B, the entries J W may have, and the step's weight W'RW + rho N N' (module docstring).
@@ -680,6 +712,10 @@ class MinimaxMpc:
         pose, reference = eta.tolist(), float_list(y_ref)
         if not all(map(math.isfinite, pose + nu.tolist() + reference)):
             return self._fallback(chi, "non-finite input", 0, started)
+        if self._condensed is not None:
+            condensed = self._solve_condensed(eta, nu, y_ref, chi, pose, reference, started)
+            if condensed is not None:
+                return condensed
         self._backend.update(*self._write_qp_data(eta, nu, chi, pose, reference))
         result = self._backend.solve()
         iterations = result.iterations
@@ -695,7 +731,8 @@ class MinimaxMpc:
         if not result.usable:
             return self._fallback(chi, f"solver: {status}", iterations, started)
         if self.thrusters is not None:
-            return self._thruster_result(result, eta, nu, y_ref, iterations, restarted, started)
+            return self._thruster_result(result.x[:self._n_u], result.objective + self._worst_case_constant,
+                                         status, eta, nu, y_ref, iterations, restarted, started)
         dnu = result.x[:self._n_u].reshape(-1, 6)
         tau = self._mass_over_ts.dot(dnu[0]) + chi        # (M/Ts) @ dnu_0 + chi
         np.minimum(np.maximum(tau, self._neg_input_bound, out=tau), params.input_bound, out=tau)   # np.clip
@@ -708,19 +745,42 @@ class MinimaxMpc:
                          worst_case_cost=worst,
                          fallback=False, restarted=restarted)
 
-    def _thruster_result(self, result, eta, nu, y_ref, iterations, restarted, started):
+    def _solve_condensed(self, eta, nu, y_ref, chi, pose, reference, started):
+        """The step from the condensed QP (condensed.py), tau = v_0 + chi (box) or B (u_hold + du_0);
+        None where it leaves the sample to the epigraph QP (no certified plan)."""
+        self._sample_error(eta, nu, pose, reference)
+        bounds = self._condensed.input_bounds
+        if self.thrusters is None:
+            np.subtract(self._input_box, chi, out=bounds)         # -input_bound - chi, input_bound - chi
+        else:
+            self._hold = self.thrusters.pseudo_inverse @ chi
+            np.subtract(self.thrusters.reverse_limits, self._hold, out=bounds[0])
+            np.subtract(self.thrusters.forward_limits, self._hold, out=bounds[1])
+        solution = self._condensed.solve(self._jt, self._c)
+        if solution is None:
+            return None
+        if self.thrusters is not None:
+            return self._thruster_result(solution.increments, solution.cost, solution.status, eta, nu, y_ref,
+                                         solution.iterations, solution.restarted, started)
+        tau = solution.increments[0] + chi              # eq. (27): (M/Ts) dnu_0 + chi
+        np.minimum(np.maximum(tau, self._neg_input_bound, out=tau), self.params.input_bound, out=tau)   # np.clip
+        return MpcResult(tau=tau, dnu=solution.increments @ self._condensed_w.T, status=solution.status,
+                         iterations=solution.iterations, solve_time=time.perf_counter() - started,
+                         worst_case_cost=solution.cost, fallback=False, restarted=solution.restarted)
+
+    def _thruster_result(self, increments, cost, status, eta, nu, y_ref, iterations, restarted, started):
         """The thrust u_0 = u_hold + du_0 (clipped to the limits the solver met to its tolerance), tau = B
-        u_0, the velocity increments W du_i, and eq. (26)'s worst case (the QP's optimum less its
-        null-space term; module docstring)."""
-        increments = result.x[:self._n_u].reshape(-1, self._increment_velocity.shape[1])
+        u_0, the velocity increments W du_i, and eq. (26)'s worst case (`cost`, the QP's optimum with
+        the worst case's constant, less its null-space term; module docstring)."""
+        increments = increments.reshape(-1, self._increment_velocity.shape[1])
         thrust = self.thrusters.saturate(self._hold + increments[0])
         dnu = increments @ self._increment_velocity.T
         if self._joint_min:
             worst = self.worst_case_cost(dnu.ravel(), *self.prediction(eta, nu, y_ref))
         else:
             null_cost = self._null_weight * float(np.sum((increments @ self._null_space) ** 2))
-            worst = result.objective + self._worst_case_constant - null_cost
-        return MpcResult(tau=self._allocation @ thrust, dnu=dnu, status=result.status, iterations=iterations,
+            worst = cost - null_cost
+        return MpcResult(tau=self._allocation @ thrust, dnu=dnu, status=status, iterations=iterations,
                          solve_time=time.perf_counter() - started, worst_case_cost=worst, fallback=False,
                          restarted=restarted, thrust=thrust)
 

@@ -43,7 +43,7 @@ _OSQP_INTERRUPTED_RETRIES = 10
 _osqp_took_a_sigint = ctypes.CDLL(osqp.ext_builtin.__file__).osqp_is_interrupted
 _osqp_took_a_sigint.restype = ctypes.c_int
 # DAQP's exit flags (https://darnstrom.github.io/daqp/parameters); > 0 is a solution.
-_DAQP_STATUS = {1: "optimal", 2: "soft optimal", -1: "primal infeasible", -2: "cycling",
+DAQP_STATUS = {1: "optimal", 2: "soft optimal", -1: "primal infeasible", -2: "cycling",
                 -3: "unbounded", -4: "iteration limit", -5: "nonconvex", -6: "initial working set overdetermined"}
 
 
@@ -409,7 +409,7 @@ class DaqpBackend:
             columns = self._change.columns
             x[columns] = self._change.transform @ x[columns]
         return QpSolution(x=x, objective=float(objective),
-                          status=_DAQP_STATUS.get(exitflag, f"exit flag {exitflag}"),
+                          status=DAQP_STATUS.get(exitflag, f"exit flag {exitflag}"),
                           iterations=int(info["iterations"]), usable=usable)
 
     def reset(self):

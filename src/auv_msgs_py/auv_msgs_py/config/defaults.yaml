@@ -94,6 +94,7 @@
       polishing: true
       disturbance: worst_case
       solver: osqp
+      formulation: epigraph
       daqp:
         primal_tolerance: 1.0e-09
         dual_tolerance: 1.0e-12

@@ -389,6 +389,11 @@ PARAMETERS = {
     "mpc.polishing": Declared("flag", "OSQP solution polishing"),
     "mpc.solver": Declared("text", "QP backend: osqp (ADMM, to eps_abs/eps_rel) or daqp (dual active set, exact)",
                            "-", choices=("osqp", "daqp")),
+    "mpc.formulation": Declared(
+        "text", "epigraph: the QP in the plan and one epigraph variable per predicted error, -t <= e <= t; "
+        "condensed: the same minimax in the plan alone, solved on each cell of the errors' signs and the signs "
+        "flipped until the sign rows' multipliers certify the optimum (auv_mpc/core/condensed.py; mpc.solver: "
+        "daqp and mpc.disturbance: worst_case only)", choices=("epigraph", "condensed")),
     "mpc.daqp.primal_tolerance": _number("DAQP primal feasibility tolerance", "-", 1e-15, 1.0),
     "mpc.daqp.dual_tolerance": _number("DAQP dual feasibility tolerance", "-", 1e-15, 1.0),
     "simulation.t_max_s": _number("simulated time limit of a run (at least one sample)", "s", 1e-3, 1e7),

@@ -100,6 +100,7 @@
       polishing: true
       disturbance: joint_min           # the code: fminimax of the one objective over [U; D]
       solver: osqp                     # QP backend: osqp (ADMM, to eps_*) or daqp (dual active set, exact)
+      formulation: epigraph            # the QP in [U; t]; condensed: in U alone, DAQP only (auv_mpc/core/condensed.py)
       daqp:
         primal_tolerance: 1.0e-9       # DAQP feasibility tolerances (its default 1e-6 leaves 5e-6 in U)
         dual_tolerance: 1.0e-12

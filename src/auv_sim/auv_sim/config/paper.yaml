@@ -93,6 +93,7 @@
       polishing: true
       disturbance: worst_case          # joint_min: the authors' code (min over D too), not the paper's minimax
       solver: osqp                     # QP backend: osqp (ADMM, to eps_*) or daqp (dual active set, exact)
+      formulation: epigraph            # the QP in [U; t]; condensed: in U alone, DAQP only (auv_mpc/core/condensed.py)
       daqp:
         primal_tolerance: 1.0e-9       # DAQP feasibility tolerances (its default 1e-6 leaves 5e-6 in U)
         dual_tolerance: 1.0e-12

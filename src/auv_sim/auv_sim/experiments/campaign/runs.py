@@ -139,6 +139,8 @@ def run_id(preset, overrides):
     if parameters.get("navigation", {}).get("dvl_bias_std_mps") == 0.0:      # a filter without the DVL's bias
         for key in ("dvl_bias_std_mps", "dvl_bias_time_constant_s"):
             parameters["navigation"].pop(key)
+    if parameters.get("mpc", {}).get("formulation") == "epigraph":     # the MPC's QP as before it was declared
+        parameters["mpc"].pop("formulation")
     # No schedule is the run as it was before schedules were declared: the same id, so that older
     # campaigns resume (a schedule, when there is one, is hashed with the rest).
     if not parameters.get("simulation", {}).get("parameter_schedule", True):
