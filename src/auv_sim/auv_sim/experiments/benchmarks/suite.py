@@ -15,6 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from auv_msgs_py.core.vehicle import Vehicle
+from auv_sim.experiments.benchmarks.condensed_step import condensed_step_cost
 from auv_sim.experiments.benchmarks.graph_floor import pubsub_floor, pubsub_floor_processes
 from auv_sim.experiments.benchmarks.latency_cost import latency_cost
 from auv_sim.experiments.benchmarks.loop_pieces import loop_pieces, loop_share
@@ -43,6 +44,8 @@ def run_benchmarks(domain_id=90, report=print):
     results["osqp_vs_daqp_max_plan_difference"] = float(np.max(np.abs(osqp_plans - daqp_plans)))
     results["qp_assembly"] = qp_assembly(vehicle, scenario.mpc, states)
     results["mpc_nominal"], _ = mpc_steps(vehicle, replace(scenario.mpc, d_bar=np.zeros(6)), states)
+    report("the MPC step on DAQP condensed to the plan alone against the epigraph QP, alternated")
+    results["condensed_step"] = condensed_step_cost()
     results["observer_cost"] = observer_cost(scenario, states)
     report("latency-aware control at 0-3 samples of age, its prediction in machine code and in Python")
     results["latency_cost"] = latency_cost(scenario, states)
@@ -110,6 +113,14 @@ def format_results(results):
                  f"{qa['max_ms']:.2f} | {_cpu(qa)} | |")
     lines += ["", f"Largest |U_OSQP - U_DAQP| over the run: {results['osqp_vs_daqp_max_plan_difference']:.1e}"]
     lines += ["", f"The observer adds {100 * (cost['p50_ratio'] - 1):.1f} % to the DAQP step (p50, alternated)"]
+    condensed = results["condensed_step"]
+    lines += ["", "The MPC step on DAQP, condensed (mpc.formulation: condensed) against the epigraph QP, alternated, "
+              "p50 / p99 [ms]: " + "; ".join(
+                  f"{name} ({row['states']} states) {row['condensed']['p50_ms']:.3f} / "
+                  f"{row['condensed']['p99_ms']:.3f} against {row['epigraph']['p50_ms']:.3f} / "
+                  f"{row['epigraph']['p99_ms']:.3f}, "
+                  f"{row['p50_ratio']:.2f} / {row['p99_ratio']:.2f} times, plans within "
+                  f"{row['max_plan_difference']:.0e}" for name, row in condensed.items())]
     vehicles = results["vehicle_step_cost"]
     lines += ["", f"The MPC step on DAQP over {vehicles['states']} states of each preset's mission, alternated: the "
               f"Naminow-D ({vehicles['naminow_d']['inputs']} inputs) {vehicles['naminow_d']['p50_ms']:.3f} ms, the "
