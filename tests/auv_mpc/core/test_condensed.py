@@ -117,13 +117,14 @@ def test_a_sample_that_flips_cannot_certify_is_left_to_the_epigraph_qp(compared,
 
 def test_a_whole_paper_run_with_the_condensed_qp_flies_the_epigraphs(paper_run):
     # Closed loop, the plans' rounding differences (some 1e-14) are fed back through the plant and the
-    # waves for 1863 samples: the path stays within a micrometre and a microradian of the epigraph's.
+    # waves for 1863 samples: the path stays within 1e-9 m and rad of the epigraph's (some 1e-13 seen),
+    # the inputs within 1e-6 N and N m (some 1e-10).
     _, log = paper_run
     _, condensed_log = run_on_daqp("paper", formulation="condensed")
     assert condensed_log.complete and set(condensed_log.status) == {"optimal"}
     assert len(condensed_log.time) == len(log.time)
-    np.testing.assert_allclose(np.array(condensed_log.eta), np.array(log.eta), rtol=0, atol=1e-6)
-    np.testing.assert_allclose(np.array(condensed_log.tau), np.array(log.tau), rtol=0, atol=1e-3)
+    np.testing.assert_allclose(np.array(condensed_log.eta), np.array(log.eta), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(np.array(condensed_log.tau), np.array(log.tau), rtol=0, atol=1e-6)
 
 
 def test_non_finite_input_falls_back_as_the_epigraph_does(paper_run):
