@@ -127,6 +127,57 @@ def test_a_whole_paper_run_with_the_condensed_qp_flies_the_epigraphs(paper_run):
     np.testing.assert_allclose(np.array(condensed_log.tau), np.array(log.tau), rtol=0, atol=1e-6)
 
 
+def test_with_a_thruster_stopped_the_condensed_plan_holds_it_at_zero_as_the_epigraph_does():
+    # Its limits zero: a simple bound of the condensed QP with both sides equal. Thrusts in B's null space are
+    # weighted lightly (rho, minimax.py), so the thrusts differ by more than the plans (some 5e-8 N seen).
+    scenario, log = run_on_daqp("bluerov2")
+    vehicle = Vehicle(scenario.vehicle)
+    epigraph, condensed_mpc = (MinimaxMpc(vehicle, replace(scenario.mpc, formulation=formulation))
+                               for formulation in ("epigraph", "condensed"))
+    for mpc in (epigraph, condensed_mpc):
+        mpc.stop_thrusters({2})
+    for index, state in enumerate(list(zip(log.eta, log.nu, log.reference))[:300]):
+        a, b = epigraph.solve(*state), condensed_mpc.solve(*state)
+        assert b.status == "optimal" and abs(b.thrust[2]) <= 1e-9, index
+        np.testing.assert_allclose(b.thrust, a.thrust, rtol=0, atol=1e-6, err_msg=index)
+        np.testing.assert_allclose(b.dnu, a.dnu, rtol=0, atol=PLAN_TOLERANCE, err_msg=index)
+        assert b.worst_case_cost == pytest.approx(a.worst_case_cost, rel=WORST_CASE_RELATIVE_TOLERANCE), index
+
+
+class FailingSolves:
+    """DAQP's model, whose first `failures` solves report its iteration limit (exit flag -4)."""
+
+    def __init__(self, model, failures):
+        self.model, self.failures = model, failures
+
+    def update(self, **data):
+        return self.model.update(**data)
+
+    def solve(self):
+        x, objective, exitflag, info = self.model.solve()
+        if self.failures:
+            self.failures -= 1
+            return np.full_like(x, np.nan), objective, -4, info
+        return x, objective, exitflag, info
+
+
+@pytest.mark.parametrize("failures", [1, 2])
+def test_a_failed_solve_is_retried_cold_then_left_to_the_epigraph_qp(paper_run, failures):
+    scenario, log = paper_run
+    vehicle = Vehicle(scenario.vehicle)
+    epigraph = MinimaxMpc(vehicle, scenario.mpc)
+    mpc = MinimaxMpc(vehicle, replace(scenario.mpc, formulation="condensed"))
+    for state in list(zip(log.eta, log.nu, log.reference))[:50]:
+        expected, result = epigraph.solve(*state), mpc.solve(*state)
+    mpc._condensed._model = FailingSolves(mpc._condensed._model, failures)
+    state = log.eta[50], log.nu[50], log.reference[50]
+    expected, result = epigraph.solve(*state), mpc.solve(*state)
+    # One failure: the cold retry's plan (restarted); two: the epigraph QP's, warm, as the epigraph MPC's own.
+    assert not result.fallback and result.status == "optimal" and result.restarted == (failures == 1)
+    np.testing.assert_allclose(result.dnu, expected.dnu, rtol=0, atol=PLAN_TOLERANCE)
+    assert result.worst_case_cost == pytest.approx(expected.worst_case_cost, rel=WORST_CASE_RELATIVE_TOLERANCE)
+
+
 def test_non_finite_input_falls_back_as_the_epigraph_does(paper_run):
     scenario, log = paper_run
     mpc = MinimaxMpc(Vehicle(scenario.vehicle), replace(scenario.mpc, formulation="condensed"))
