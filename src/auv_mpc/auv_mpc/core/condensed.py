@@ -39,6 +39,11 @@ it. The certificate is sufficient whatever the working set, so a plan returned i
 sample that FLIP_ROUNDS flips leave uncertified is left to the epigraph QP (`solve` returns None),
 so that the plan is the exact optimum either way.
 
+Warm start: each sample starts from the previous sample's signs and DAQP's working set. That cell can be
+empty within the sample's input bounds (an error that must cross zero where the bounds bind): DAQP then
+finds it infeasible, and the sample is solved again cold from the signs of its c, whose cell holds v = 0
+(feasible wherever |chi| is within the bound), and left to the epigraph QP if that fails too.
+
 Variables. The input rows are made DAQP's simple bounds by planning in input increments v_i,
 dnu_i = W v_i: in the box form v_i = (M/Ts) dnu_i = tau_i - chi (W = Ts M^-1, eq. (27)), bounded
 by -input_bound - chi <= v_i <= input_bound - chi; with thrusters v_i = du_i (W = Ts M^-1 B,
