@@ -38,6 +38,7 @@ CORE_MODULES = (
     "auv_guidance.core.navigation_checkpoint",
     "auv_guidance.core.navigator",
     "auv_guidance.core.progress",
+    "auv_mpc.core.condensed",
     "auv_mpc.core.controller",
     "auv_mpc.core.minimax",
     "auv_mpc.core.observer",

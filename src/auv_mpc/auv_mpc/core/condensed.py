@@ -120,17 +120,18 @@ class CondensedQp:
 
     Examples
     --------
-    One step, one input, the error e_j = c + j u (the velocity increment is u = v): the minimum of
-    18 u^2 + sum_j 5 (|1 + j u| + 0.5)^2 crosses no sign here, so every e_j stays positive.
+    One step, one input, the error e_j = 1 + j u over N = 3 steps (v = u, W = I, Ts J = I): the minimum
+    of 180 u^2 + sum_j 5 (|1 + j u| + 0.5)^2 keeps every e_j positive, so it is the stationary point of
+    180 u^2 + sum_j 5 (1.5 + j u)^2, u = -5 * 1.5 * (1 + 2 + 3) / (180 + 5 * (1 + 4 + 9)).
 
     >>> condensed = CondensedQp(horizon=3, control_horizon=1, q=np.array([5.0, 0, 0, 0, 0, 0]),
-    ...                         d_bar=np.full(6, 0.5), step_weight=np.eye(6) * 18.0, increment_velocity=np.eye(6),
+    ...                         d_bar=np.full(6, 0.5), step_weight=np.eye(6) * 180.0, increment_velocity=np.eye(6),
     ...                         primal_tolerance=1e-9, dual_tolerance=1e-12)
     >>> c = np.zeros((3, 6)); c[:, 0] = 1.0
     >>> condensed.input_bounds[0], condensed.input_bounds[1] = -10.0, 10.0       # |v| <= 10
     >>> solution = condensed.solve(np.eye(6), c)
     >>> u = solution.increments[0, 0]
-    >>> bool(np.isclose(u, -(5 * 6 + 5 * 0.5 * 6) / (18 + 5 * 14))), solution.status   # the stationary point
+    >>> bool(np.isclose(u, -5 * 1.5 * 6 / (180 + 5 * 14))), solution.status
     (True, 'optimal')
     """
 
