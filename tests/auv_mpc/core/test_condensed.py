@@ -34,7 +34,13 @@ def paper_run():
     return run_on_daqp("paper")
 
 
-@pytest.fixture(scope="module", params=["paper", "paper, a fifth of its input bound", "paper, d_bar = 0", "bluerov2"])
+# The states at which an input bound binds, at least, in each case: the paper run's binds at its start alone
+# (full ahead), a fifth of it on half the run, the BlueROV2's thrusters throughout.
+BINDING = {"paper": 1, "paper, a fifth of its input bound": 100, "paper, d_bar = 0": 1,
+           "paper, d_bar on the positions alone": 0, "bluerov2": 100}
+
+
+@pytest.fixture(scope="module", params=list(BINDING))
 def compared(request, paper_run):
     """Each state of a run on DAQP (the epigraph form), solved by both forms in turn: (MPC parameters,
     the epigraph's results, the condensed ones, flip rounds of each condensed solve, the states). The
@@ -43,6 +49,8 @@ def compared(request, paper_run):
         scenario, log = run_on_daqp("bluerov2")
     elif request.param == "paper, d_bar = 0":
         scenario, log = run_on_daqp("paper", d_bar=[0.0] * 6)
+    elif request.param == "paper, d_bar on the positions alone":       # sign rows for x, y and z only
+        scenario, log = run_on_daqp("paper", d_bar=[0.5] * 3 + [0.0] * 3)
     else:
         scenario, log = paper_run
     assert scenario.mpc.formulation == "epigraph"       # the preset's, as it ships
@@ -66,11 +74,11 @@ def compared(request, paper_run):
         flips.append(0)
         results.append((epigraph.solve(*state), condensed_mpc.solve(*state)))
     flips[0] -= 1           # the first sample's signs, from its c, are no flip
-    return (scenario, params), *zip(*results), np.array(flips), states
+    return (scenario, params, request.param), *zip(*results), np.array(flips), states
 
 
 def test_the_condensed_plan_is_the_epigraph_qps_optimum_on_every_state(compared):
-    (scenario, params), epigraph, condensed_results, flips, _ = compared
+    (scenario, params, _), epigraph, condensed_results, flips, _ = compared
     mass_over_ts = np.max(np.abs(Vehicle(scenario.vehicle).mass)) / scenario.mpc.sample_time
     for index, (a, b) in enumerate(zip(epigraph, condensed_results)):
         assert not a.fallback and not b.fallback and b.status == "optimal", index
@@ -82,7 +90,7 @@ def test_the_condensed_plan_is_the_epigraph_qps_optimum_on_every_state(compared)
 
 
 def test_the_states_compared_include_sign_flips_and_binding_input_bounds(compared):
-    (scenario, params), epigraph, _, flips, _ = compared
+    (scenario, params, case), epigraph, _, flips, _ = compared
     if params.d_bar.any():
         assert np.count_nonzero(flips) > 10           # errors that crossed zero, or a kink's working set changed
         assert flips.max() <= condensed.FLIP_ROUNDS   # none left to the epigraph QP
@@ -94,12 +102,11 @@ def test_the_states_compared_include_sign_flips_and_binding_input_bounds(compare
         thrusters = Vehicle(scenario.vehicle).params.actuators
         at_bound = [np.any(np.isclose(r.thrust, thrusters.forward_limits)
                            | np.isclose(r.thrust, thrusters.reverse_limits)) for r in epigraph]
-    # The paper run's bound binds at its start alone (full ahead), a fifth of it on half the run.
-    assert sum(at_bound) > (100 if params is not scenario.mpc else 0)
+    assert sum(at_bound) >= BINDING[case]
 
 
 def test_a_sample_that_flips_cannot_certify_is_left_to_the_epigraph_qp(compared, monkeypatch):
-    (scenario, params), epigraph, _, flips, states = compared
+    (scenario, params, _), epigraph, _, flips, states = compared
     if not flips.any():
         pytest.skip("no sign rows: nothing to flip")
     monkeypatch.setattr(condensed, "FLIP_ROUNDS", 0)

@@ -113,6 +113,12 @@ class CondensedQp:
     primal_tolerance, dual_tolerance : float
         DAQP's feasibility tolerances.
 
+    Attributes
+    ----------
+    input_bounds : ndarray, shape (2, Nu, width)
+        The bounds on each v_i, lower then upper [N, N m] (a view of DAQP's simple bounds): the caller
+        writes them before each `solve`.
+
     Raises
     ------
     ValueError
@@ -174,7 +180,6 @@ class CondensedQp:
         self._bounds = np.zeros((2, m))         # [l; u]: the simple bounds on v, then the sign rows
         self._lower, self._upper = self._bounds
         self.input_bounds = self._bounds[:, :self._n_v].reshape(2, nu_h, width)
-        """The bounds on v_i, lower and upper (2, Nu, width) [N, N m]: the caller writes them each sample."""
         self._sign_lower, self._sign_upper = self._bounds[:, self._n_v:]
         self._cold = np.zeros(m, dtype=np.intc)
         # DAQP is handed these same arrays every time (it keeps them, with no copy): set up on R's blocks alone.
