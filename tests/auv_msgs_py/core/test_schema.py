@@ -11,7 +11,7 @@ import math
 import pytest
 import rclpy
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from rclpy.exceptions import ParameterException
 from rclpy.parameter import Parameter
@@ -173,12 +173,15 @@ def outcome(call):
 # Cross-field rules an in-range value can meet alone: the switch and what it says it needs.
 NEEDS_ANOTHER = {"navigation.enabled": "navigation.enabled: true needs sensors.imu.enabled: true",
                  "mpc.formulation": "mpc.formulation: condensed needs mpc.solver: daqp",    # the presets' OSQP
+                 # the thrusters' report, on the presets' box vehicle
+                 "controller.thruster_telemetry": "controller.thruster_telemetry: true needs the MPC",
                  # faults per thruster, on the presets' box vehicle
                  "plant.actuators.thruster_loss_max": "no thrusters", "plant.actuators.failed_thruster": "no thrusters"}
 
 
 @SETTINGS
 @given(draw(in_bounds=True))
+@example(("controller.thruster_telemetry", True))       # a cross-field refusal on the presets' box vehicle
 def test_in_range_values_are_accepted_by_every_layer(tmp_path, capsys, context, example):
     """Accepted everywhere; or, where a cross-field rule (M > 0) refuses it, refused everywhere alike."""
     name, value = example

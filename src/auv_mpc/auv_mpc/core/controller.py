@@ -107,6 +107,20 @@ class ControllerChoice:
         section.finish()
         return choice
 
+    def check_vehicle(self, vehicle: VehicleParameters):
+        """Refuse a choice the vehicle cannot take: the thrusters' report needs the MPC on thrusters.
+
+        Raises
+        ------
+        ConfigError
+            Naming controller.thruster_telemetry, for it on the PID or on a vehicle with a generalised-force box.
+        """
+        if self.thruster_telemetry and (self.kind != "mpc" or vehicle.actuators is None):
+            raise ConfigError("controller.thruster_telemetry: true needs the MPC (controller.type: mpc) on a vehicle "
+                              "with thrusters (vehicle.actuators.kind: thrusters), which plans each thruster's thrust; "
+                              f"this is controller.type: {self.kind} on a vehicle with "
+                              f"{'a generalised-force box' if vehicle.actuators is None else 'thrusters'}")
+
     def build(self, vehicle: Vehicle, mpc: MpcParameters):
         """The controller object, for one vehicle model (the nominal one, or the oracle's true one).
 
@@ -124,11 +138,7 @@ class ControllerChoice:
             on; a LatencyAwareController around it with `controller.latency.enabled`; otherwise a
             CorrectedFeedforward around it.
         """
-        if self.thruster_telemetry and (self.kind != "mpc" or vehicle.params.actuators is None):
-            raise ConfigError("controller.thruster_telemetry: true needs the MPC (controller.type: mpc) on a vehicle "
-                              "with thrusters (vehicle.actuators.kind: thrusters), which plans each thruster's thrust; "
-                              f"this is controller.type: {self.kind} on a vehicle with "
-                              f"{'a generalised-force box' if vehicle.params.actuators is None else 'thrusters'}")
+        self.check_vehicle(vehicle.params)
         inner = MinimaxMpc(vehicle, mpc) if self.kind == "mpc" else PidAutopilot(vehicle, self.pid)
         if not (self.observer.enabled or self.oracle or self.latency.enabled):
             return inner
@@ -348,6 +358,7 @@ def read_controller(root: Section, odometry_delay=None):
     sample_time, input_bound = read_timing(root)
     mpc = MpcParameters.from_section(root.section("mpc"), sample_time, input_bound)
     choice = ControllerChoice.from_section(root.section("controller"), sample_time, input_bound, odometry_delay)
+    choice.check_vehicle(vehicle)
     return ControllerSetup(vehicle, sample_time, np.array(input_bound), mpc, choice, odometry_delay)
 
 
