@@ -68,11 +68,22 @@ def compared(request, paper_run):
         take_signs(signs)
 
     condensed_mpc._condensed._take_signs = counted
+    certify = condensed_mpc._condensed.solve
+    uncertified = []            # samples the condensed QP left to the epigraph QP (None), which must be none
+
+    def certified(*args):
+        answer = certify(*args)
+        if answer is None:
+            uncertified.append(len(flips) - 1)
+        return answer
+
+    condensed_mpc._condensed.solve = certified
     states = list(zip(log.eta, log.nu, log.reference))[:-1]
     results = []
     for state in states:
         flips.append(0)
         results.append((epigraph.solve(*state), condensed_mpc.solve(*state)))
+    assert not uncertified, uncertified      # else the comparisons below would compare the epigraph with itself
     flips[0] -= 1           # the first sample's signs, from its c, are no flip
     return (scenario, params, request.param), *zip(*results), np.array(flips), states
 
@@ -134,18 +145,20 @@ def test_a_whole_paper_run_with_the_condensed_qp_flies_the_epigraphs(paper_run):
     np.testing.assert_allclose(np.array(condensed_log.tau), np.array(log.tau), rtol=0, atol=1e-6)
 
 
-def test_with_a_thruster_stopped_the_condensed_plan_holds_it_at_zero_as_the_epigraph_does():
+@pytest.mark.parametrize("stopped_at", [0, 100])     # before the first solve; mid-run, from a warm start
+def test_with_a_thruster_stopped_the_condensed_plan_holds_it_at_zero_as_the_epigraph_does(stopped_at):
     # Its limits zero: a simple bound of the condensed QP with both sides equal. Thrusts in B's null space are
     # weighted lightly (rho, minimax.py), so the thrusts differ by more than the plans (some 5e-8 N seen).
     scenario, log = run_on_daqp("bluerov2")
     vehicle = Vehicle(scenario.vehicle)
     epigraph, condensed_mpc = (MinimaxMpc(vehicle, replace(scenario.mpc, formulation=formulation))
                                for formulation in ("epigraph", "condensed"))
-    for mpc in (epigraph, condensed_mpc):
-        mpc.stop_thrusters({2})
     for index, state in enumerate(list(zip(log.eta, log.nu, log.reference))[:300]):
+        if index == stopped_at:
+            for mpc in (epigraph, condensed_mpc):
+                mpc.stop_thrusters({2})
         a, b = epigraph.solve(*state), condensed_mpc.solve(*state)
-        assert b.status == "optimal" and abs(b.thrust[2]) <= 1e-9, index
+        assert b.status == "optimal" and (index < stopped_at or abs(b.thrust[2]) <= 1e-9), index
         np.testing.assert_allclose(b.thrust, a.thrust, rtol=0, atol=1e-6, err_msg=index)
         np.testing.assert_allclose(b.dnu, a.dnu, rtol=0, atol=PLAN_TOLERANCE, err_msg=index)
         assert b.worst_case_cost == pytest.approx(a.worst_case_cost, rel=WORST_CASE_RELATIVE_TOLERANCE), index
@@ -179,7 +192,7 @@ def test_a_failed_solve_is_retried_cold_then_left_to_the_epigraph_qp(paper_run, 
     mpc._condensed._model = FailingSolves(mpc._condensed._model, failures)
     state = log.eta[50], log.nu[50], log.reference[50]
     expected, result = epigraph.solve(*state), mpc.solve(*state)
-    # One failure: the cold retry's plan (restarted); two: the epigraph QP's, warm, as the epigraph MPC's own.
+    # One failure: the cold retry's plan (restarted); two: the epigraph QP's (cold: it has not solved before).
     assert not result.fallback and result.status == "optimal" and result.restarted == (failures == 1)
     np.testing.assert_allclose(result.dnu, expected.dnu, rtol=0, atol=PLAN_TOLERANCE)
     assert result.worst_case_cost == pytest.approx(expected.worst_case_cost, rel=WORST_CASE_RELATIVE_TOLERANCE)

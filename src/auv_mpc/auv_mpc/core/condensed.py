@@ -41,8 +41,10 @@ so that the plan is the exact optimum either way.
 
 Warm start: each sample starts from the previous sample's signs and DAQP's working set. That cell can be
 empty within the sample's input bounds (an error that must cross zero where the bounds bind): DAQP then
-finds it infeasible, and the sample is solved again cold from the signs of its c, whose cell holds v = 0
-(feasible wherever |chi| is within the bound), and left to the epigraph QP if that fails too.
+finds it infeasible, and the sample is solved again cold from the signs of the errors at v0, the plan
+within the sample's bounds nearest to v = 0 (v0 = 0, the signs of c, wherever |chi| is within the bound),
+whose cell holds v0 and so is never empty; it is left to the epigraph QP if DAQP fails there too. The
+first sample (or one after a reset) starts from that cell.
 
 Variables. The input rows are made DAQP's simple bounds by planning in input increments v_i,
 dnu_i = W v_i: in the box form v_i = (M/Ts) dnu_i = tau_i - chi (W = Ts M^-1, eq. (27)), bounded
@@ -192,7 +194,7 @@ class CondensedQp:
         self._model.settings = {"primal_tol": primal_tolerance, "dual_tol": dual_tolerance}
 
     def reset(self):
-        """Forget the warm start: the next sample starts from the signs of its c and no active row."""
+        """Forget the warm start: the next sample starts from the cell of v0 (module docstring) and no active row."""
         self._fresh = True
         self._model.update(sense=self._cold)
 
@@ -222,7 +224,7 @@ class CondensedQp:
         errors = c.reshape(-1)
         if self._fresh:
             self._fresh = False
-            self._take_signs(np.where(errors >= 0.0, 1.0, -1.0))
+            self._take_signs(self._feasible_signs(errors))
         self._write_sign_data(errors)
         if self._has_sign_rows:
             self._model.update(H=self._hessian, f=self._linear, A=self._a, bupper=self._upper, blower=self._lower)
@@ -236,9 +238,8 @@ class CondensedQp:
                 if restarted:
                     return None
                 restarted = True
-                self.reset()
-                self._fresh = False
-                self._take_signs(np.where(errors >= 0.0, 1.0, -1.0))
+                self._model.update(sense=self._cold)      # no active row; a cell that holds a plan, below
+                self._take_signs(self._feasible_signs(errors))
                 self._write_sign_data(errors)
                 self._model.update(f=self._linear, bupper=self._upper, blower=self._lower)
                 continue
@@ -262,6 +263,12 @@ class CondensedQp:
             sense[self._n_v:][flipped] = 0
             self._model.update(f=self._linear, bupper=self._upper, blower=self._lower, sense=sense.astype(np.intc))
         return None
+
+    def _feasible_signs(self, errors):
+        """The signs of the errors at v0, the plan within the sample's bounds nearest to v = 0: their cell
+        holds v0, so it is not empty (v0 = 0, the signs of c, wherever |chi| is within the bound)."""
+        nearest = np.clip(0.0, self._lower[:self._n_v], self._upper[:self._n_v])
+        return np.where(errors + self._g_rows.dot(nearest) >= 0.0, 1.0, -1.0)
 
     def _take_signs(self, signs):
         """s, and what is made of it: q d_bar s, and each sign row's open side."""

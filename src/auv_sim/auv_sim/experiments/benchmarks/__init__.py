@@ -4,6 +4,9 @@
 - mpc_step: the MPC step (data update and solve, as the node does it) on each QP backend and
   nominal, the QP's assembly alone, the step's scaling with N and Nu, and the same minimax
   problem in cvxpy as the baseline;
+- condensed_step: the condensed QP's step (`mpc.formulation: condensed`) against the epigraph
+  QP's on DAQP, over the same states;
+- vehicle_mpc: the MPC step on the BlueROV2 Heavy's thrusters against the Naminow-D's box;
 - observer_and_guidance: the disturbance observer's share of the step, one update of each
   guidance law;
 - retune: a live change of the MPC's weights (the rebuild and the cold solve after it);
