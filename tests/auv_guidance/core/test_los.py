@@ -84,6 +84,12 @@ def test_a_level_reference_keeps_the_los_point_and_zeroes_only_the_pitch(law):
     assert level.complete and min(pitches) < -0.2 and max(pitches) > 0.2     # it dived and climbed
 
 
+@pytest.mark.parametrize("field, value", [("law", "ALOS"), ("pitch_reference", "Level")])
+def test_a_misspelt_choice_made_in_code_is_refused_naming_its_field(field, value):
+    with pytest.raises(ValueError, match=f"{field}: expected one of"):
+        LosParameters(**{field: value})
+
+
 def test_a_retune_to_level_zeroes_the_next_references_pitch():
     guidance = LosGuidance(PARAMS, [[30.0, 30.0, 10.0]])
     assert guidance.update(eta_at([0.0, 0.0, 0.0]))[4] < -0.2

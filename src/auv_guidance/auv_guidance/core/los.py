@@ -12,7 +12,9 @@ current leg (previous waypoint, or the start, to p), eq. (13)::
 
     psi_p = atan2(dy, dx),  theta_p = -atan(dz / horizontal length),  roll 0.
 
-The reference is y_ref = [x_los y_los z_los 0 theta_p psi_p], eq. (14). A waypoint is reached
+The reference is y_ref = [x_los y_los z_los 0 theta_p psi_p], eq. (14), or with theta_p = 0 for a
+vehicle flown level (`guidance.pitch_reference: level`, not in the paper: an ROV that climbs by heave;
+the LOS point is the same). A waypoint is reached
 inside the sphere of acceptance rho_s; after the last one the mission is complete
 and the reference holds the destination.
 
@@ -51,8 +53,8 @@ the places of the bearing psi_d and of -theta_0 in eqs. (7) and (11), so the LOS
     (x_los, y_los, z_los) = (x + rho_c cos chi_d, y + rho_c sin chi_d, z - rho_c tan gamma_d),
 
 abs(gamma_d) limited to max_pitch_reference, and the orientation reference stays the leg's,
-[0 theta_p psi_p] of eq. (13), as in the paper, where psi_d, too, enters the LOS point only. The
-correction must move the LOS point: the MPC tracks the position, and a drift that its model does
+[0 theta_p psi_p] of eq. (13) (theta_p = 0 flown level), as in the paper, where psi_d, too, enters the
+LOS point only. The correction must move the LOS point: the MPC tracks the position, and a drift that its model does
 not have leaves a lag behind the LOS point that only a point placed upstream removes. This
 vehicle is fully actuated and needs no crab angle to hold a course; the laws' beta and alpha turn
 the direction of the LOS point, where an underactuated vehicle would turn its nose (why the
@@ -77,6 +79,7 @@ from auv_msgs_py.core.params import ConfigError, Section
 from auv_msgs_py.core.tuning import Tuning
 
 LAWS = ("los", "ilos", "alos")
+PITCH_REFERENCES = ("leg", "level")     # guidance.pitch_reference: the leg's theta_p (eq. (13)), or 0
 NO_STATE = (0.0, 0.0)       # the laws' states (horizontal, vertical) at a mission's start
 
 
@@ -95,7 +98,7 @@ class LosParameters:
     law : str
         One of LAWS: "los" (the paper's, the default), "ilos" or "alos".
     pitch_reference : str
-        "leg", the reference's pitch is the leg's theta_p (eq. (13), the
+        One of PITCH_REFERENCES: "leg", the reference's pitch is the leg's theta_p (eq. (13), the
         paper's); "level", it is 0, for a vehicle that climbs by heave and keeps level (an ROV with
         vertical thrusters). The LOS point is the same either way.
     lookahead_horizontal, lookahead_vertical : float
@@ -116,7 +119,7 @@ class LosParameters:
     sphere_of_acceptance: float = 3.0      # rho_s, m
     max_pitch_reference: float = np.radians(60.0)
     law: str = "los"                       # one of LAWS
-    pitch_reference: str = "leg"           # "leg" or "level"
+    pitch_reference: str = "leg"           # one of PITCH_REFERENCES
     lookahead_horizontal: float = 3.0      # Delta_h, m (ilos, alos)
     lookahead_vertical: float = 3.0        # Delta_v, m (ilos, alos)
     kappa: float = 1.0                     # ILOS integral gain kappa, -
@@ -124,6 +127,15 @@ class LosParameters:
     gamma_vertical: float = 0.11           # ALOS adaptation gain gamma_v, rad/(m s)
     max_estimate: float = math.radians(30.0)   # ALOS projection bound M on |beta_hat|, |alpha_hat|, rad
     sample_time: float = 0.1               # Ts, s: the laws' states advance once per update
+
+    def __post_init__(self):
+        # The schema refuses these in a file; a LosParameters made in code is checked here, so that a misspelt
+        # choice does not fly another law or reference.
+        if self.law not in LAWS:
+            raise ValueError(f"law: expected one of {', '.join(LAWS)}, got {self.law!r}")
+        if self.pitch_reference not in PITCH_REFERENCES:
+            raise ValueError(f"pitch_reference: expected one of {', '.join(PITCH_REFERENCES)}, got "
+                             f"{self.pitch_reference!r}")
 
     @classmethod
     def from_section(cls, section: Section, sample_time):

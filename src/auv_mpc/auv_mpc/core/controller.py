@@ -110,6 +110,11 @@ class ControllerChoice:
     def check_vehicle(self, vehicle: VehicleParameters):
         """Refuse a choice the vehicle cannot take: the thrusters' report needs the MPC on thrusters.
 
+        Parameters
+        ----------
+        vehicle : VehicleParameters
+            The controller's model, whose `actuators` are its thrusters (None: a generalised-force box).
+
         Raises
         ------
         ConfigError

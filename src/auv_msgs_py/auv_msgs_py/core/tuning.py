@@ -43,7 +43,7 @@ class ParameterChange:
     name : str
         The dotted parameter name.
     old, new : object
-        The values before and after (numbers, lists of numbers, flags).
+        The values before and after (numbers, lists of numbers, flags, text).
 
     Examples
     --------

@@ -25,7 +25,7 @@
 #         across a leg flown at the ROV's median cruise (0.75 m/s), which the projection must not cut.
 #   * guidance.pitch_reference: level, the reference's pitch 0 on every leg, not the leg's theta_p (eq. (13)):
 #     the Heavy climbs by its four vertical thrusters, as an ROV does, and holds its pitch with them (1.3 N m/rad
-#     of restoring, above). The paper's theta_p steps at each waypoint by the change of climb (up to 60 deg
+#     of restoring, below). The paper's theta_p steps at each waypoint by the change of climb (up to 60 deg
 #     between the random missions' +-30 deg legs) while the yaw steps by the turn: the MPC answers both at
 #     once with its thrusters at their limits, and the coupled roll kicks past 12.5 deg with the odometry
 #     0.2 s late (docs/vehicles.md). The LOS point, and so the path, is the same.
@@ -60,6 +60,8 @@
 #     (1.3 N m/rad of restoring) then limit-cycles at +-40 deg, 2 samples late (docs/vehicles.md).
 #   * controller.pid: the paper preset's gains, not designed for this vehicle: the MPC is this preset's
 #     controller (the PID's tau, allocated as B^+ tau clipped, is beyond the thrusters in most samples).
+#     Flown level, its heave integral also sees the LOS point's climb (rho_c tan gamma_d) on a climbing leg
+#     as a constant error, which it integrates up to its clamp (docs/vehicles.md).
 # The rest is paper.yaml.
 /**:
   ros__parameters:

@@ -3,10 +3,9 @@
 # random missions (80 x 80 m down to 20 m, legs >= 20 m), before the preset's guidance became ALOS and its
 # random missions the ROV's (auv_sim config/bluerov2.yaml, docs/vehicles.md), and before its observer's
 # bandwidth was set from the odometry's latency (10 rad/s then) and it was flown level (guidance.pitch_reference:
-# leg then). Each variant names those values, so its
-# rows keep their ids. It passes 26 of its first 184 samples: the paper's law bends each
-# leg into a pursuit curve in a current, an offset that grows with the leg, and the paper box's missions
-# (121-240 m) outlast 300 s at an ROV's speed.
+# leg then). Each variant names those values, so its rows keep their ids. It passes 26 of its first 184
+# samples: the paper's law bends each leg into a pursuit curve in a current, an offset that grows with the
+# leg, and the paper box's missions (121-240 m) outlast 300 s at an ROV's speed.
 # auv-sil campaign src/auv_sim/auv_sim/config/campaigns/rov-robustness-los.yaml --out campaigns/rov-robustness-los
 preset: bluerov2
 runs: 512

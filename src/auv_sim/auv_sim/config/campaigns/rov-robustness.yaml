@@ -5,9 +5,11 @@
 # thrusters that lose 0-30 % of their thrust each (per thruster, not per axis:
 # plant.actuators.thruster_loss_max and _seed), one of them failing mid-mission in a third of the
 # samples (plant.actuators.failed_thruster at failure_time_s), on the preset's mission and on random
-# ROV missions. The controller knows none of it. The preset guides by ALOS, its random missions the
-# paper box's scaled to its mission (auv_sim config/bluerov2.yaml says how); the box as first flown, on
-# the paper's LOS and the paper box's missions, is rov-robustness-los.yaml (its rows keep their ids).
+# ROV missions. The controller knows none of it. The preset guides by ALOS, flown level (the reference's
+# pitch 0, climbing by heave), its random missions the paper box's scaled to its mission (auv_sim
+# config/bluerov2.yaml says how); the box as first flown, on the paper's LOS and the paper box's
+# missions, is rov-robustness-los.yaml (its rows keep their ids). Flown on the leg's pitch reference
+# (before 51c151d) its best variant passed 486 of 512 (docs/vehicles.md).
 # auv-sil campaign src/auv_sim/auv_sim/config/campaigns/rov-robustness.yaml --out campaigns/rov-robustness
 # 512 samples per variant (Sobol'), 3072 runs; the variants fly in order: the best first, then the three
 # the issue names (minimax, nominal + observer, PID + observer), then the best's parts. The best plans
