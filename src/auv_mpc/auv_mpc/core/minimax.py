@@ -426,7 +426,6 @@ class MinimaxMpc:
         self._error_bounds = (self._bounds.reshape(-1)[self._n_t:2 * n_rows - self._n_t]
                               .reshape(2, n_rows - self._n_t)[:, :self._n_t])
         self._input_bounds = self._bounds[:, 2 * self._n_t:].reshape(2, nu_h, width)     # l's and u's input rows
-        self._lower_inputs, self._upper_inputs = self._input_bounds
         self._neg_input_bound = -params.input_bound
         self._input_box = np.array([self._neg_input_bound, params.input_bound])[:, None, :]   # (2, 1, 6)
         self._jt = np.zeros((6, 6))
@@ -580,13 +579,20 @@ class MinimaxMpc:
             np.subtract(self._dead_zone, self._c_values, out=error_upper)
         else:
             np.negative(self._c_values, out=self._error_bounds)             # -c in both
+        self._write_input_bounds(chi, self._input_bounds)
+        return self._a_buffer, self._lower, self._upper
+
+    def _write_input_bounds(self, chi, bounds):
+        """The bounds of each step's input increment into `bounds` (2, Nu, width), lower then upper: in the
+        box -input_bound - chi and input_bound - chi [N, N m] (eq. (27)); with thrusters reverse - u_hold
+        and forward - u_hold [N], u_hold = B^+ chi kept for the step's thrust. The epigraph QP's input rows
+        and the condensed QP's simple bounds alike."""
         if self.thrusters is None:
-            np.subtract(self._input_box, chi, out=self._input_bounds)       # -input_bound - chi, input_bound - chi
+            np.subtract(self._input_box, chi, out=bounds)
         else:
             self._hold = self.thrusters.pseudo_inverse @ chi          # u_hold = B^+ chi [N]
-            np.subtract(self.thrusters.reverse_limits, self._hold, out=self._lower_inputs)
-            np.subtract(self.thrusters.forward_limits, self._hold, out=self._upper_inputs)
-        return self._a_buffer, self._lower, self._upper
+            np.subtract(self.thrusters.reverse_limits, self._hold, out=bounds[0])
+            np.subtract(self.thrusters.forward_limits, self._hold, out=bounds[1])
 
     def prediction(self, eta, nu, y_ref):
         """(c, G) with the stacked output error e(U) = c + G U: the paper's eqs. (20) and (24).
@@ -749,13 +755,7 @@ class MinimaxMpc:
         """The step from the condensed QP (condensed.py), tau = v_0 + chi (box) or B (u_hold + du_0);
         None where it leaves the sample to the epigraph QP (no certified plan)."""
         self._sample_error(eta, nu, pose, reference)
-        bounds = self._condensed.input_bounds
-        if self.thrusters is None:
-            np.subtract(self._input_box, chi, out=bounds)         # -input_bound - chi, input_bound - chi
-        else:
-            self._hold = self.thrusters.pseudo_inverse @ chi
-            np.subtract(self.thrusters.reverse_limits, self._hold, out=bounds[0])
-            np.subtract(self.thrusters.forward_limits, self._hold, out=bounds[1])
+        self._write_input_bounds(chi, self._condensed.input_bounds)
         solution = self._condensed.solve(self._jt, self._c)
         if solution is None:
             return None

@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from auv_mpc.core.minimax import MinimaxMpc
+from auv_mpc.core.minimax import FORMULATIONS, MinimaxMpc
 from auv_msgs_py.core.params import nest
 from auv_msgs_py.core.vehicle import Vehicle
 from auv_sim.experiments.benchmarks.timing import percentiles
@@ -22,7 +22,6 @@ from auv_sim.sil.simulation import simulate
 
 CASES = {"paper": ("paper", {}), "paper_nominal": ("paper", {"mpc.d_bar": [0.0] * 6}),
          "bluerov2": ("bluerov2", {})}           # name -> (preset, overrides)
-FORMULATIONS = ("epigraph", "condensed")
 
 
 def condensed_step_cost(samples=None, rounds=3):
